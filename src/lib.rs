@@ -1,0 +1,13 @@
+//! Half-car suspension plant with inerter-based energy sinks (IDES / INES), after
+//! Zhang, Yan & Yang (2025). See `SPEC.md` sections cited in each module.
+//!
+//! Layout: [`physics`] (equations), [`road`] (excitation), [`integrate`] (stepping rule),
+//! [`metrics`] (indicators and RMS), [`sim`] (the fixed-rate loop shared by every tool),
+//! [`config`] (named parameters and files); the command line lives in `cli`.
+
+pub mod config;
+pub mod integrate;
+pub mod metrics;
+pub mod physics;
+pub mod road;
+pub mod sim;

@@ -1,0 +1,240 @@
+//! The half-car equations of motion (SPEC 2), written once for all three variants.
+
+use super::absorber::AbsorberKind;
+use super::params::HalfCarParams;
+use crate::integrate::OdeSystem;
+use crate::metrics::Indicators;
+
+/// Length of the state array. The original variant uses the first 8 entries; entries 8..12
+/// (absorber nodes) then have zero derivative and stay zero.
+pub const N_STATES: usize = 12;
+
+/// State array, SI: positions then velocities of `zs, phi, zuf, zur`, then `zbf, zbr` and
+/// their velocities. Laid out so that the original variant is the 8-entry prefix.
+pub type HalfCarState = [f64; N_STATES];
+
+/// Indices into [`HalfCarState`].
+pub struct Ix;
+impl Ix {
+    pub const ZS: usize = 0;
+    pub const PHI: usize = 1;
+    pub const ZUF: usize = 2;
+    pub const ZUR: usize = 3;
+    pub const VZS: usize = 4;
+    pub const VPHI: usize = 5;
+    pub const VUF: usize = 6;
+    pub const VUR: usize = 7;
+    pub const ZBF: usize = 8;
+    pub const ZBR: usize = 9;
+    pub const VBF: usize = 10;
+    pub const VBR: usize = 11;
+    /// Wheel displacement of axle `i` (0 front, 1 rear).
+    pub const fn zu(i: usize) -> usize {
+        Self::ZUF + i
+    }
+    pub const fn vu(i: usize) -> usize {
+        Self::VUF + i
+    }
+    pub const fn zb(i: usize) -> usize {
+        Self::ZBF + i
+    }
+    pub const fn vb(i: usize) -> usize {
+        Self::VBF + i
+    }
+}
+
+/// External inputs at one instant: road height under each wheel and the actuator force per
+/// axle (N, positive extends the suspension: pushes the body up and the wheel down).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HalfCarInputs {
+    pub road: [f64; 2],
+    pub actuator: [f64; 2],
+}
+
+/// Per-axle forces at one state (SPEC 2).
+#[derive(Clone, Copy, Debug, Default)]
+struct AxleForces {
+    /// Suspension spring + damper (+ actuator), positive pulls the body down.
+    fs: f64,
+    /// Absorber branch force, carried by the inerter to the wheel.
+    fb: f64,
+    /// Tire force.
+    ft: f64,
+}
+
+/// The half-car plant: parameters plus the equations. Cheap to copy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfCar {
+    pub params: HalfCarParams,
+}
+
+impl HalfCar {
+    /// A plant with already validated parameters (see [`HalfCarParams::validate`]).
+    pub fn new(params: HalfCarParams) -> Self {
+        HalfCar { params }
+    }
+
+    pub fn kind(&self) -> AbsorberKind {
+        self.params.kind
+    }
+
+    /// Number of states of the variant: 12 with absorber nodes, 8 without (SPEC 2).
+    pub fn dof_states(&self) -> usize {
+        if self.params.kind.has_node() { 12 } else { 8 }
+    }
+
+    /// Signed lever arm of axle `i` on the pitch coordinate: corner = zs + arm*phi.
+    #[inline(always)]
+    fn arm(&self, i: usize) -> f64 {
+        if i == 0 { -self.params.vehicle.lf } else { self.params.vehicle.lr }
+    }
+
+    /// Corner displacement and velocity of axle `i` (small angle, SPEC 1).
+    #[inline(always)]
+    pub fn corner(&self, x: &HalfCarState, i: usize) -> (f64, f64) {
+        let a = self.arm(i);
+        (x[Ix::ZS] + a * x[Ix::PHI], x[Ix::VZS] + a * x[Ix::VPHI])
+    }
+
+    #[inline(always)]
+    fn axle_forces(&self, x: &HalfCarState, u: &HalfCarInputs, i: usize) -> AxleForces {
+        let v = &self.params.vehicle;
+        let axle = if i == 0 { &v.front } else { &v.rear };
+        let (zc, vc) = self.corner(x, i);
+        let (zu, vu) = (x[Ix::zu(i)], x[Ix::vu(i)]);
+        let fs = axle.k * (zc - zu) + axle.c * (vc - vu) - u.actuator[i];
+        let fb = if self.params.kind.has_node() {
+            self.params.absorber(i).branch_force(self.params.kind, zc - x[Ix::zb(i)], vc - x[Ix::vb(i)])
+        } else {
+            0.0
+        };
+        AxleForces { fs, fb, ft: axle.kt * (zu - u.road[i]) }
+    }
+
+    /// Time derivative of the state (SPEC 2, explicit form: no mass matrix).
+    #[inline]
+    pub fn derivatives(&self, x: &HalfCarState, u: &HalfCarInputs) -> HalfCarState {
+        let v = &self.params.vehicle;
+        let f = [self.axle_forces(x, u, 0), self.axle_forces(x, u, 1)];
+        let load = [f[0].fs + f[0].fb, f[1].fs + f[1].fb];
+        let mut dx = [0.0; N_STATES];
+        dx[..4].copy_from_slice(&x[4..8]);
+        dx[Ix::VZS] = -(load[0] + load[1]) / v.ms;
+        dx[Ix::VPHI] = -(self.arm(0) * load[0] + self.arm(1) * load[1]) / v.i_phi;
+        for i in 0..2 {
+            let mu = if i == 0 { v.front.mu } else { v.rear.mu };
+            let au = (load[i] - f[i].ft) / mu;
+            dx[Ix::vu(i)] = au;
+            if self.params.kind.has_node() {
+                dx[Ix::zb(i)] = x[Ix::vb(i)];
+                dx[Ix::vb(i)] = au + f[i].fb / self.params.absorber(i).b;
+            }
+        }
+        dx
+    }
+
+    /// The six indicators of SPEC 5 at a state, with `dx` its derivative.
+    pub fn indicators(&self, x: &HalfCarState, dx: &HalfCarState, u: &HalfCarInputs) -> Indicators {
+        let v = &self.params.vehicle;
+        Indicators {
+            bva: dx[Ix::VZS],
+            bpa: dx[Ix::VPHI],
+            sdf: self.corner(x, 0).0 - x[Ix::ZUF],
+            sdr: self.corner(x, 1).0 - x[Ix::ZUR],
+            dtlf: v.front.kt * (x[Ix::ZUF] - u.road[0]),
+            dtlr: v.rear.kt * (x[Ix::ZUR] - u.road[1]),
+        }
+    }
+
+    /// Total mechanical energy about equilibrium (SPEC 2): kinetic, spring potentials and the
+    /// kinetic equivalent of the inerters `0.5*b*(zb' - zu')^2`. J.
+    pub fn energy(&self, x: &HalfCarState, u: &HalfCarInputs) -> f64 {
+        let v = &self.params.vehicle;
+        let mut e = 0.5 * v.ms * x[Ix::VZS].powi(2) + 0.5 * v.i_phi * x[Ix::VPHI].powi(2);
+        for i in 0..2 {
+            let axle = if i == 0 { &v.front } else { &v.rear };
+            let (zc, _) = self.corner(x, i);
+            let zu = x[Ix::zu(i)];
+            e += 0.5 * axle.mu * x[Ix::vu(i)].powi(2);
+            e += 0.5 * axle.k * (zc - zu).powi(2) + 0.5 * axle.kt * (zu - u.road[i]).powi(2);
+            if self.params.kind.has_node() {
+                let a = self.params.absorber(i);
+                e += 0.5 * a.b * (x[Ix::vb(i)] - x[Ix::vu(i)]).powi(2);
+                e += a.branch_potential(self.params.kind, zc - x[Ix::zb(i)]);
+            }
+        }
+        e
+    }
+
+    /// Power dissipated by all dampers at a state, W.
+    pub fn dissipation(&self, x: &HalfCarState) -> f64 {
+        let v = &self.params.vehicle;
+        let mut p = 0.0;
+        for i in 0..2 {
+            let axle = if i == 0 { &v.front } else { &v.rear };
+            let (zc, vc) = self.corner(x, i);
+            p += axle.c * (vc - x[Ix::vu(i)]).powi(2);
+            if self.params.kind.has_node() {
+                let d = zc - x[Ix::zb(i)];
+                let dv = vc - x[Ix::vb(i)];
+                p += self.params.absorber(i).branch_dissipation(self.params.kind, d, dv);
+            }
+        }
+        p
+    }
+
+    /// Upper estimate of the fastest local rate |lambda| (1/s) of the linearised dynamics,
+    /// for the integrator's sub-step rule. For each second-order subsystem of stiffness K,
+    /// damping C and inverse mass m_inv, |lambda| <= sqrt(K*m_inv) + C*m_inv. The absorber
+    /// node sees the inverse masses of inerter, wheel and body corner in series.
+    pub fn max_rate(&self, x: &HalfCarState) -> f64 {
+        let v = &self.params.vehicle;
+        let mode = |k: f64, c: f64, m_inv: f64| (k * m_inv).sqrt() + c * m_inv;
+        let mut rate = 0.0f64;
+        let mut k_sum = 0.0;
+        let mut c_sum = 0.0;
+        let mut k_pitch = 0.0;
+        let mut c_pitch = 0.0;
+        for i in 0..2 {
+            let axle = if i == 0 { &v.front } else { &v.rear };
+            let arm2 = self.arm(i).powi(2);
+            let corner_inv = 1.0 / v.ms + arm2 / v.i_phi;
+            rate = rate.max(mode(axle.k + axle.kt, axle.c, 1.0 / axle.mu + corner_inv));
+            let (mut ke, mut ce) = (axle.k, axle.c);
+            if self.params.kind.has_node() {
+                let a = self.params.absorber(i);
+                let (zc, vc) = self.corner(x, i);
+                let (kb, cb) = a.tangent(self.params.kind, zc - x[Ix::zb(i)], vc - x[Ix::vb(i)]);
+                rate = rate.max(mode(kb, cb, 1.0 / a.b + 1.0 / axle.mu + corner_inv));
+                ke += kb;
+                ce += cb;
+            }
+            k_sum += ke;
+            c_sum += ce;
+            k_pitch += ke * arm2;
+            c_pitch += ce * arm2;
+        }
+        rate.max(mode(k_sum, c_sum, 1.0 / v.ms)).max(mode(k_pitch, c_pitch, 1.0 / v.i_phi))
+    }
+
+    /// This plant driven by an input function of time, as an ODE system for the integrator.
+    pub fn driven_by<F: Fn(f64) -> HalfCarInputs>(&self, inputs: F) -> Driven<'_, F> {
+        Driven { plant: self, inputs }
+    }
+}
+
+/// A half-car with its inputs as a function of time.
+pub struct Driven<'a, F> {
+    pub plant: &'a HalfCar,
+    pub inputs: F,
+}
+
+impl<F: Fn(f64) -> HalfCarInputs> OdeSystem<N_STATES> for Driven<'_, F> {
+    #[inline]
+    fn derivatives(&self, t: f64, x: &HalfCarState) -> HalfCarState {
+        self.plant.derivatives(x, &(self.inputs)(t))
+    }
+    fn max_rate(&self, _t: f64, x: &HalfCarState) -> f64 {
+        self.plant.max_rate(x)
+    }
+}

@@ -1,0 +1,14 @@
+//! The physics: parameters, states and equations of motion of SPEC sections 1-3 and 7.
+//!
+//! Nothing here knows of ROS, files or command lines. Every quantity is SI and every
+//! displacement is measured from static equilibrium, positive up (REP 103: pitch `phi`
+//! positive nose-down, so the front corner is `zs - lf*phi`).
+
+pub mod absorber;
+pub mod half_car;
+pub mod params;
+pub mod sdof;
+
+pub use absorber::{AbsorberKind, AbsorberParams};
+pub use half_car::{HalfCar, HalfCarInputs, HalfCarState, Ix, N_STATES};
+pub use params::{AxleParams, HalfCarParams, ParamError, Range, VehicleParams};

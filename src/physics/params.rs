@@ -1,0 +1,200 @@
+//! Vehicle and absorber parameters (SPEC 3) and their validation.
+//!
+//! Validation is the model's own: the batch tools, the YAML loader and the ROS node all call
+//! [`HalfCarParams::validate`], so a value refused in one place is refused everywhere, with the
+//! same message naming the parameter, the value and the allowed range.
+
+use super::absorber::{AbsorberKind, AbsorberParams};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A closed interval of allowed values with its unit, for messages and ROS descriptors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub unit: &'static str,
+}
+
+impl Range {
+    pub const fn new(min: f64, max: f64, unit: &'static str) -> Self {
+        Range { min, max, unit }
+    }
+
+    /// Check `value` against the range, naming `name` in the error.
+    pub fn check(&self, name: &str, value: f64) -> Result<(), ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::new(name, value, format!("a finite number in {self}")));
+        }
+        if value < self.min || value > self.max {
+            return Err(ParamError::new(name, value, self.to_string()));
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "[{}, {}] {}", self.min, self.max, self.unit)
+    }
+}
+
+/// A refused parameter value: which parameter, what value, what is allowed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{name} = {value} is not allowed: expected {allowed}")]
+pub struct ParamError {
+    pub name: String,
+    pub value: f64,
+    pub allowed: String,
+}
+
+impl ParamError {
+    pub fn new(name: &str, value: f64, allowed: impl Into<String>) -> Self {
+        ParamError { name: name.to_string(), value, allowed: allowed.into() }
+    }
+}
+
+/// Allowed ranges. Bounds are physical plausibility (a passenger car to a light truck) and
+/// keep the sub-stepped RK4 within a bounded amount of work (see `integrate`).
+pub mod limits {
+    use super::Range;
+    pub const MS: Range = Range::new(10.0, 20_000.0, "kg");
+    pub const I_PHI: Range = Range::new(1.0, 100_000.0, "kg m^2");
+    pub const ARM: Range = Range::new(0.05, 10.0, "m");
+    pub const G: Range = Range::new(0.0, 50.0, "m/s^2");
+    pub const K: Range = Range::new(1.0, 1e7, "N/m");
+    pub const C: Range = Range::new(0.0, 1e6, "N s/m");
+    pub const KT: Range = Range::new(1e3, 1e8, "N/m");
+    pub const MU: Range = Range::new(1.0, 2_000.0, "kg");
+    /// Inertance floor: the massless node becomes stiff as `b -> 0` (SPEC 2); below 0.1 kg the
+    /// sub-step count needed for stability grows past what a 1 kHz real-time loop can afford.
+    pub const B: Range = Range::new(0.1, 5_000.0, "kg");
+    pub const IDES_KB: Range = Range::new(0.0, 1e6, "N/m");
+    pub const IDES_CB: Range = Range::new(0.0, 1e8, "N s/m^3");
+    pub const INES_KB: Range = Range::new(0.0, 1e10, "N/m^3");
+    pub const INES_CB: Range = Range::new(0.0, 1e5, "N s/m");
+
+    /// Range of `kb` for an absorber kind (its unit differs between IDES and INES).
+    pub fn kb(kind: crate::physics::AbsorberKind) -> Range {
+        match kind {
+            crate::physics::AbsorberKind::Ines => INES_KB,
+            _ => IDES_KB,
+        }
+    }
+
+    /// Range of `cb` for an absorber kind.
+    pub fn cb(kind: crate::physics::AbsorberKind) -> Range {
+        match kind {
+            crate::physics::AbsorberKind::Ines => INES_CB,
+            _ => IDES_CB,
+        }
+    }
+}
+
+/// One axle's suspension, tire and unsprung mass.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxleParams {
+    /// Suspension spring, N/m.
+    pub k: f64,
+    /// Suspension damper, N s/m.
+    pub c: f64,
+    /// Tire stiffness, N/m.
+    pub kt: f64,
+    /// Unsprung (wheel) mass, kg.
+    pub mu: f64,
+}
+
+/// The vehicle without absorbers (SPEC 3, Du & Zhang 2008 set).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VehicleParams {
+    /// Sprung (body) mass, kg.
+    pub ms: f64,
+    /// Body pitch inertia, kg m^2.
+    pub i_phi: f64,
+    /// Centre of mass to front axle, m.
+    pub lf: f64,
+    /// Centre of mass to rear axle, m.
+    pub lr: f64,
+    /// Gravity, m/s^2 (static loads in the GA constraints only; dynamics are about equilibrium).
+    pub g: f64,
+    pub front: AxleParams,
+    pub rear: AxleParams,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        VehicleParams {
+            ms: 690.0,
+            i_phi: 1222.0,
+            lf: 1.3,
+            lr: 1.5,
+            g: 9.81,
+            front: AxleParams { k: 18_000.0, c: 1_000.0, kt: 200_000.0, mu: 40.0 },
+            rear: AxleParams { k: 22_000.0, c: 1_000.0, kt: 200_000.0, mu: 45.0 },
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Wheelbase `lf + lr`, m.
+    pub fn wheelbase(&self) -> f64 {
+        self.lf + self.lr
+    }
+
+    /// Static body mass carried by the front and rear axle (SPEC 8), kg.
+    pub fn static_body_shares(&self) -> (f64, f64) {
+        let l = self.wheelbase();
+        (self.ms * self.lr / l, self.ms * self.lf / l)
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        limits::MS.check("vehicle.ms", self.ms)?;
+        limits::I_PHI.check("vehicle.i_phi", self.i_phi)?;
+        limits::ARM.check("vehicle.lf", self.lf)?;
+        limits::ARM.check("vehicle.lr", self.lr)?;
+        limits::G.check("vehicle.g", self.g)?;
+        for (axle, p) in [("front", &self.front), ("rear", &self.rear)] {
+            limits::K.check(&format!("{axle}.k"), p.k)?;
+            limits::C.check(&format!("{axle}.c"), p.c)?;
+            limits::KT.check(&format!("{axle}.kt"), p.kt)?;
+            limits::MU.check(&format!("{axle}.mu"), p.mu)?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything the half-car equations need: vehicle, absorber kind and both absorbers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HalfCarParams {
+    pub vehicle: VehicleParams,
+    pub kind: AbsorberKind,
+    pub front: AbsorberParams,
+    pub rear: AbsorberParams,
+}
+
+impl HalfCarParams {
+    /// SPEC 3 defaults for a variant.
+    pub fn defaults(kind: AbsorberKind) -> Self {
+        let a = kind.default_params();
+        HalfCarParams { vehicle: VehicleParams::default(), kind, front: a, rear: a }
+    }
+
+    /// Validate every parameter; the first offending one is reported.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.vehicle.validate()?;
+        if self.kind.has_node() {
+            for (axle, a) in [("front", &self.front), ("rear", &self.rear)] {
+                limits::B.check(&format!("{axle}.b"), a.b)?;
+                limits::kb(self.kind).check(&format!("{axle}.kb"), a.kb)?;
+                limits::cb(self.kind).check(&format!("{axle}.cb"), a.cb)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Absorber of an axle (0 front, 1 rear).
+    #[inline(always)]
+    pub fn absorber(&self, axle: usize) -> &AbsorberParams {
+        if axle == 0 { &self.front } else { &self.rear }
+    }
+}

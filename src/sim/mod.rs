@@ -1,0 +1,144 @@
+//! Stepping the plant: one fixed-rate loop shared by the batch tools, the optimiser and the
+//! ROS node, so the same settings give the same samples everywhere.
+
+use crate::integrate::{self, IntegrationError};
+use crate::metrics::{Indicators, RunningRms};
+use crate::physics::{HalfCar, HalfCarInputs, HalfCarParams, HalfCarState, Ix, N_STATES};
+use crate::road::Road;
+
+/// Everything observable after a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Simulated time, s.
+    pub t: f64,
+    pub state: HalfCarState,
+    /// State derivative at `t` (accelerations in entries 4..8 and 10..12).
+    pub derivative: HalfCarState,
+    /// Inputs at `t`.
+    pub inputs: HalfCarInputs,
+    pub indicators: Indicators,
+    /// RK4 sub-steps the last step took.
+    pub substeps: u32,
+}
+
+/// The plant on a road, stepped at a fixed `dt`. Time is `steps * dt` (no accumulated drift).
+pub struct Simulation<R: Road> {
+    plant: HalfCar,
+    pub road: R,
+    dt: f64,
+    steps: u64,
+    state: HalfCarState,
+    actuator: [f64; 2],
+    substeps: u32,
+}
+
+impl<R: Road> Simulation<R> {
+    /// Starts at rest in static equilibrium at `t = 0`.
+    pub fn new(params: HalfCarParams, mut road: R, dt: f64) -> Self {
+        road.prepare(0.0);
+        Simulation { plant: HalfCar::new(params), road, dt, steps: 0, state: [0.0; N_STATES], actuator: [0.0; 2], substeps: 0 }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn plant(&self) -> &HalfCar {
+        &self.plant
+    }
+
+    pub fn state(&self) -> &HalfCarState {
+        &self.state
+    }
+
+    /// Actuator force per axle (N, positive extends the suspension), held over each step.
+    pub fn set_actuator(&mut self, force: [f64; 2]) {
+        self.actuator = force;
+    }
+
+    /// Retune the plant without resetting the motion. When an absorber is switched on, its
+    /// nodes start where the body corners are (relaxed branch); switched off, they are zeroed.
+    pub fn set_params(&mut self, params: HalfCarParams) {
+        let had_node = self.plant.kind().has_node();
+        self.plant = HalfCar::new(params);
+        if params.kind.has_node() && !had_node {
+            for i in 0..2 {
+                let (zc, vc) = self.plant.corner(&self.state, i);
+                self.state[Ix::zb(i)] = zc;
+                self.state[Ix::vb(i)] = vc;
+            }
+        } else if !params.kind.has_node() {
+            for i in [Ix::ZBF, Ix::ZBR, Ix::VBF, Ix::VBR] {
+                self.state[i] = 0.0;
+            }
+        }
+    }
+
+    /// Change the step (the node's `rate_hz`), keeping simulated time continuous.
+    pub fn set_dt(&mut self, dt: f64) {
+        // Re-base the step counter so time() is unchanged up to one new step.
+        let t = self.time();
+        self.dt = dt;
+        self.steps = (t / dt).round() as u64;
+    }
+
+    fn inputs_at(&self, t: f64) -> HalfCarInputs {
+        HalfCarInputs { road: self.road.heights(t), actuator: self.actuator }
+    }
+
+    /// The observable sample at the current time.
+    pub fn sample(&self) -> Sample {
+        let t = self.time();
+        let inputs = self.inputs_at(t);
+        let derivative = self.plant.derivatives(&self.state, &inputs);
+        let indicators = self.plant.indicators(&self.state, &derivative, &inputs);
+        Sample { t, state: self.state, derivative, inputs, indicators, substeps: self.substeps }
+    }
+
+    /// Advance one step `dt` and return the sample at the new time. On error nothing changes.
+    pub fn step(&mut self) -> Result<Sample, IntegrationError> {
+        let t = self.time();
+        let t_next = (self.steps + 1) as f64 * self.dt;
+        self.road.prepare(t_next);
+        let plant = self.plant;
+        let actuator = self.actuator;
+        let road = &self.road;
+        let sys = plant.driven_by(|tau| HalfCarInputs { road: road.heights(tau), actuator });
+        self.substeps = integrate::advance(&sys, t, &mut self.state, t_next - t)?;
+        self.steps += 1;
+        Ok(self.sample())
+    }
+}
+
+/// Result of a batch run: RMS of the six indicators over (warmup, duration].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    pub rms: Indicators,
+    pub samples: u64,
+    /// Most sub-steps any step needed.
+    pub max_substeps: u32,
+}
+
+/// Run `sim` to `duration` seconds and return the RMS over samples with `warmup < t <= duration`.
+pub fn run_rms<R: Road>(sim: &mut Simulation<R>, duration: f64, warmup: f64) -> Result<RunSummary, IntegrationError> {
+    let mut rms = RunningRms::default();
+    let mut max_substeps = 0;
+    let total = (duration / sim.dt()).round() as u64;
+    let first_counted = (warmup / sim.dt()).round() as u64 + 1;
+    while sim.steps() < total {
+        let s = sim.step()?;
+        max_substeps = max_substeps.max(s.substeps);
+        if sim.steps() >= first_counted {
+            rms.push(&s.indicators);
+        }
+    }
+    Ok(RunSummary { rms: rms.rms(), samples: rms.count(), max_substeps })
+}
