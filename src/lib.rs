@@ -5,8 +5,10 @@
 //! [`metrics`] (indicators and RMS), [`sim`] (the fixed-rate loop shared by every tool),
 //! [`config`] (named parameters and files); the command line lives in `cli`.
 
+pub mod cli;
 pub mod config;
 pub mod integrate;
+pub mod io;
 pub mod metrics;
 pub mod physics;
 pub mod road;

@@ -142,3 +142,28 @@ pub fn run_rms<R: Road>(sim: &mut Simulation<R>, duration: f64, warmup: f64) -> 
     }
     Ok(RunSummary { rms: rms.rms(), samples: rms.count(), max_substeps })
 }
+
+/// A complete, self-contained description of one run: what the batch tools, the optimiser and
+/// the node's determinism check all build their [`Simulation`] from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    pub params: HalfCarParams,
+    /// Vehicle speed, m/s.
+    pub speed: f64,
+    pub road: crate::road::RoadSpec,
+    pub seed: u64,
+    /// Step, s.
+    pub dt: f64,
+}
+
+impl RunSpec {
+    pub fn build(&self) -> Simulation<crate::road::AnyRoad> {
+        let road = self.road.build(self.params.vehicle.wheelbase(), self.speed, self.dt, self.seed);
+        Simulation::new(self.params, road, self.dt)
+    }
+
+    /// The same run with other plant parameters (common random numbers: same road).
+    pub fn with_params(&self, params: HalfCarParams) -> RunSpec {
+        RunSpec { params, ..self.clone() }
+    }
+}

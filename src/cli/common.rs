@@ -1,0 +1,167 @@
+//! Options and helpers shared by the subcommands.
+
+use crate::config::table::{self, Typing};
+use crate::config::{yaml, ParamValue, PlantSettings};
+use crate::metrics::Indicators;
+use crate::road::iso8608::IsoClass;
+use crate::road::RoadSamples;
+use crate::sim::RunSpec;
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A road chosen on the command line.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RoadArg {
+    /// `iso:C`: ISO 8608 class geometric mean.
+    IsoClass(IsoClass),
+    /// `gq:64e-6`: explicit `Gq(n0)`, m^3.
+    Gq(f64),
+    /// `harmonic:0.04@1.5`: amplitude m @ frequency Hz.
+    Harmonic { amplitude: f64, frequency: f64 },
+    /// `csv:PATH`.
+    Csv(PathBuf),
+}
+
+pub const ROAD_HELP: &str = "Road: iso:A..H (ISO 8608 class geometric mean), gq:64e-6 (Gq(n0) in m^3), harmonic:0.04@1.5 (amplitude m @ frequency Hz) or csv:PATH (columns t, zf[, zr]). Default: gq:64e-6, the study's road (which it calls class C; it is the class B mean)";
+
+impl std::str::FromStr for RoadArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (kind, rest) = s.split_once(':').ok_or_else(|| format!("road '{s}' has no kind: {ROAD_HELP}"))?;
+        let num = |t: &str, what: &str| -> Result<f64, String> {
+            t.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("{what} '{t}' in road '{s}' is not a number"))
+        };
+        match kind {
+            "iso" => IsoClass::parse(rest)
+                .map(RoadArg::IsoClass)
+                .ok_or_else(|| format!("ISO 8608 class '{rest}' unknown: allowed are A to H")),
+            "gq" => Ok(RoadArg::Gq(num(rest, "Gq(n0)")?)),
+            "harmonic" => {
+                let (a, f) = rest.split_once('@').ok_or_else(|| format!("harmonic road '{s}': write harmonic:AMPLITUDE@FREQUENCY, e.g. harmonic:0.04@1.5"))?;
+                Ok(RoadArg::Harmonic { amplitude: num(a, "amplitude")?, frequency: num(f, "frequency")? })
+            }
+            "csv" if !rest.is_empty() => Ok(RoadArg::Csv(PathBuf::from(rest))),
+            _ => Err(format!("road '{s}' not understood: {ROAD_HELP}")),
+        }
+    }
+}
+
+/// Options describing one plant run (shared by simulate, compare, optimize, ...).
+#[derive(Args, Debug, Clone)]
+pub struct PlantArgs {
+    /// ROS 2 parameter file (the node's --params-file format); flags given here override it.
+    #[arg(long, value_name = "FILE.yaml")]
+    pub params: Option<PathBuf>,
+    /// Vehicle speed, m/s [default: 15, or the params file's].
+    #[arg(long)]
+    pub speed: Option<f64>,
+    #[arg(long, help = ROAD_HELP)]
+    pub road: Option<RoadArg>,
+    /// Road seed [default: 1, or the params file's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Integration rate, Hz (step 1/rate) [default: 1000, as the node].
+    #[arg(long)]
+    pub rate_hz: Option<f64>,
+}
+
+/// Settings from defaults, then the params file, then the flags; plus the road samples of a
+/// CSV road. `variant` (an absorber name) is applied like a `-p absorber:=...`.
+pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSettings, Option<Arc<RoadSamples>>)> {
+    let mut changes: Vec<(String, ParamValue)> = Vec::new();
+    if let Some(path) = &args.params {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read params file {}", path.display()))?;
+        changes = yaml::parse_params_file(&text, "/half_car").map_err(|e| anyhow!("params file {}: {e}", path.display()))?;
+    }
+    let base = table::apply(&PlantSettings::default(), &changes, Typing::Lenient, false)
+        .map_err(|e| anyhow!("params file: {e}"))?;
+    let mut flags: Vec<(String, ParamValue)> = Vec::new();
+    let mut set = |n: &str, v: ParamValue| flags.push((n.to_string(), v));
+    if let Some(v) = variant {
+        set("absorber", ParamValue::String(v.to_string()));
+    }
+    if let Some(v) = args.speed {
+        set("speed", ParamValue::Double(v));
+    }
+    if let Some(v) = args.seed {
+        set("road.seed", ParamValue::Integer(i64::try_from(v).map_err(|_| anyhow!("--seed {v} is too large"))?));
+    }
+    if let Some(v) = args.rate_hz {
+        set("rate_hz", ParamValue::Double(v));
+        if base.publish_rate_hz > v {
+            set("publish_rate_hz", ParamValue::Double(v));
+        }
+    }
+    let mut profile = None;
+    match &args.road {
+        None => {}
+        Some(RoadArg::IsoClass(c)) => {
+            set("road.source", ParamValue::String("iso8608".into()));
+            set("road.gq_n0", ParamValue::Double(c.gq_n0()));
+        }
+        Some(RoadArg::Gq(g)) => {
+            set("road.source", ParamValue::String("iso8608".into()));
+            set("road.gq_n0", ParamValue::Double(*g));
+        }
+        Some(RoadArg::Harmonic { amplitude, frequency }) => {
+            set("road.source", ParamValue::String("harmonic".into()));
+            set("road.amplitude", ParamValue::Double(*amplitude));
+            set("road.frequency", ParamValue::Double(*frequency));
+        }
+        Some(RoadArg::Csv(p)) => {
+            set("road.source", ParamValue::String("file".into()));
+            set("road.file", ParamValue::String(p.display().to_string()));
+        }
+    }
+    let settings = table::apply(&base, &flags, Typing::Lenient, false).map_err(|e| anyhow!("{e}"))?;
+    if settings.road.source == crate::config::RoadSource::File {
+        if settings.road.file.is_empty() {
+            bail!("road.source is 'file' but road.file is empty");
+        }
+        profile = Some(Arc::new(crate::io::load_road_file(Path::new(&settings.road.file))?));
+    }
+    if settings.road.source == crate::config::RoadSource::Topic {
+        bail!("road.source 'topic' needs the ROS node; use --road csv:PATH to drive a recorded road offline");
+    }
+    Ok((settings, profile))
+}
+
+/// The run spec of loaded settings.
+pub fn run_spec(settings: &PlantSettings, profile: Option<Arc<RoadSamples>>) -> Result<RunSpec> {
+    settings.run_spec(profile).map_err(|e| anyhow!(e))
+}
+
+/// Check a run window against the road it drives over.
+pub fn check_window(duration: f64, warmup: f64, profile: Option<&RoadSamples>) -> Result<()> {
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("--duration {duration} must be a positive number of seconds");
+    }
+    if !(warmup.is_finite() && warmup >= 0.0 && warmup < duration) {
+        bail!("--warmup {warmup} must be in [0, duration = {duration}) s");
+    }
+    if let Some(p) = profile {
+        if duration > p.end_time() + 1e-9 {
+            bail!("--duration {duration} s is longer than the road file ({:.6} s)", p.end_time());
+        }
+    }
+    Ok(())
+}
+
+/// RMS values as a JSON object with `<name>_rms` keys.
+pub fn rms_json(rms: &Indicators) -> serde_json::Map<String, serde_json::Value> {
+    Indicators::NAMES
+        .iter()
+        .zip(rms.to_array())
+        .map(|(n, v)| (format!("{n}_rms"), serde_json::json!(v)))
+        .collect()
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, var.sqrt())
+}

@@ -1,0 +1,153 @@
+//! `half_car compare`: original, INES and IDES on identical road realisations over several
+//! seeds; RMS per variant and % changes as mean +- std (the study's Table 4, SPEC 9).
+
+use super::common::{self, PlantArgs};
+use crate::metrics::Indicators;
+use crate::physics::AbsorberKind;
+use crate::sim;
+use anyhow::{anyhow, Result};
+use clap::Args;
+use rayon::prelude::*;
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Number of road seeds; seeds are seed, seed+1, ... (--seed, default 1).
+    #[arg(long, default_value_t = 20)]
+    pub seeds: u64,
+    /// Simulated duration per run, s.
+    #[arg(long, default_value_t = 100.0)]
+    pub duration: f64,
+    /// Samples with t <= warmup are left out of the RMS, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub warmup: f64,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The three comparisons of SPEC 9, as (label, numerator, denominator).
+const COMPARISONS: [(&str, AbsorberKind, AbsorberKind); 3] = [
+    ("ides_vs_original", AbsorberKind::Ides, AbsorberKind::Original),
+    ("ides_vs_ines", AbsorberKind::Ides, AbsorberKind::Ines),
+    ("ines_vs_original", AbsorberKind::Ines, AbsorberKind::Original),
+];
+
+pub fn run(a: &CompareArgs) -> Result<()> {
+    if a.seeds == 0 {
+        return Err(anyhow!("--seeds must be at least 1"));
+    }
+    let (settings, profile) = common::load_settings(&a.plant, None)?;
+    common::check_window(a.duration, a.warmup, profile.as_deref())?;
+    let base = common::run_spec(&settings, profile)?;
+    let first_seed = base.seed;
+    // Every variant keeps the absorber values of the params file when it is of that kind.
+    let params_for = |kind: AbsorberKind| {
+        if kind == settings.params.kind {
+            settings.params
+        } else {
+            let mut p = crate::physics::HalfCarParams::defaults(kind);
+            p.vehicle = settings.params.vehicle;
+            p
+        }
+    };
+    let jobs: Vec<(u64, AbsorberKind)> = (0..a.seeds)
+        .flat_map(|i| AbsorberKind::ALL.into_iter().map(move |k| (first_seed + i, k)))
+        .collect();
+    let results: Vec<Result<Indicators>> = jobs
+        .par_iter()
+        .map(|&(seed, kind)| {
+            let mut spec = base.with_params(params_for(kind));
+            spec.seed = seed;
+            sim::run_rms(&mut spec.build(), a.duration, a.warmup)
+                .map(|s| s.rms)
+                .map_err(|e| anyhow!("{kind} seed {seed}: {e}"))
+        })
+        .collect();
+    let results: Vec<Indicators> = results.into_iter().collect::<Result<_>>()?;
+    let rms_of = |seed_ix: usize, kind: AbsorberKind| {
+        results[seed_ix * 3 + AbsorberKind::ALL.iter().position(|k| *k == kind).unwrap_or(0)]
+    };
+    let n = a.seeds as usize;
+    // Per variant: mean and std of each RMS over seeds.
+    let per_variant: Vec<(AbsorberKind, [(f64, f64); 6])> = AbsorberKind::ALL
+        .iter()
+        .map(|&k| {
+            let stats = std::array::from_fn(|j| {
+                let xs: Vec<f64> = (0..n).map(|s| rms_of(s, k).to_array()[j]).collect();
+                common::mean_std(&xs)
+            });
+            (k, stats)
+        })
+        .collect();
+    // Per comparison: % change on each seed, then mean and std.
+    let changes: Vec<(&str, [(f64, f64); 6])> = COMPARISONS
+        .iter()
+        .map(|&(label, num, den)| {
+            let stats = std::array::from_fn(|j| {
+                let xs: Vec<f64> =
+                    (0..n).map(|s| 100.0 * (rms_of(s, num).to_array()[j] / rms_of(s, den).to_array()[j] - 1.0)).collect();
+                common::mean_std(&xs)
+            });
+            (label, stats)
+        })
+        .collect();
+    if a.json {
+        let stat_obj = |stats: &[(f64, f64); 6]| -> serde_json::Value {
+            Indicators::NAMES
+                .iter()
+                .zip(stats)
+                .map(|(n, (m, s))| (n.to_string(), serde_json::json!({"mean": m, "std": s})))
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        };
+        let out = serde_json::json!({
+            "speed": settings.speed,
+            "road": base.road.describe(),
+            "seeds": (first_seed..first_seed + a.seeds).collect::<Vec<_>>(),
+            "duration": a.duration,
+            "warmup": a.warmup,
+            "rate_hz": settings.rate_hz,
+            "rms": per_variant.iter().map(|(k, s)| (k.name().to_string(), stat_obj(s))).collect::<serde_json::Map<_, _>>(),
+            "percent_change": changes.iter().map(|(l, s)| (l.to_string(), stat_obj(s))).collect::<serde_json::Map<_, _>>(),
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "speed {} m/s | road {} | seeds {}..={} | RMS over ({}, {}] s | mean +- std over seeds",
+        settings.speed,
+        base.road.describe(),
+        first_seed,
+        first_seed + a.seeds - 1,
+        a.warmup,
+        a.duration
+    );
+    print!("{:<22}", "RMS");
+    for (n, u) in Indicators::NAMES.iter().zip(Indicators::UNITS) {
+        print!("{:>24}", format!("{} [{}]", n.to_uppercase(), u));
+    }
+    println!();
+    for (k, stats) in &per_variant {
+        print!("{:<22}", k.name());
+        for (m, s) in stats {
+            print!("{:>24}", format!("{m:.5e} +- {s:.1e}"));
+        }
+        println!();
+    }
+    println!();
+    print!("{:<22}", "% change");
+    for n in Indicators::NAMES {
+        print!("{:>24}", n.to_uppercase());
+    }
+    println!();
+    for (label, stats) in &changes {
+        print!("{:<22}", label.replace('_', " "));
+        for (m, s) in stats {
+            print!("{:>24}", format!("{m:+.2} +- {s:.2} %"));
+        }
+        println!();
+    }
+    Ok(())
+}

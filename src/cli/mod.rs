@@ -1,0 +1,40 @@
+//! The `half_car` command line: thin wrappers that parse arguments, call the model and print.
+
+pub mod common;
+pub mod compare;
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// Half-car suspension with inerter-based energy sinks (IDES / INES): batch simulation,
+/// comparison, frequency response, tuning and recording analysis.
+#[derive(Parser, Debug)]
+#[command(name = "half_car", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate one variant on a road and print the RMS of the six indicators.
+    Simulate(simulate::SimulateArgs),
+    /// Run original, INES and IDES on identical roads over several seeds: the study's table.
+    Compare(compare::CompareArgs),
+}
+
+/// Entry point of the `half_car` binary.
+pub fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Compare(a) => compare::run(&a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("half_car: error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! `half_car simulate`: one run, RMS of the six indicators over (warmup, duration].
+
+use super::common::{self, PlantArgs};
+use crate::metrics::Indicators;
+use crate::sim;
+use anyhow::{anyhow, Result};
+use clap::Args;
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Half-car variant: original, ines or ides [default: ides, or the params file's].
+    #[arg(long, value_parser = ["original", "ines", "ides"])]
+    pub variant: Option<String>,
+    /// Simulated duration, s.
+    #[arg(long, default_value_t = 100.0)]
+    pub duration: f64,
+    /// Samples with t <= warmup are left out of the RMS, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub warmup: f64,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &SimulateArgs) -> Result<()> {
+    let (settings, profile) = common::load_settings(&a.plant, a.variant.as_deref())?;
+    common::check_window(a.duration, a.warmup, profile.as_deref())?;
+    let spec = common::run_spec(&settings, profile)?;
+    let started = std::time::Instant::now();
+    let summary = sim::run_rms(&mut spec.build(), a.duration, a.warmup).map_err(|e| anyhow!("simulation failed: {e}"))?;
+    let wall = started.elapsed().as_secs_f64();
+    if a.json {
+        let mut obj = common::rms_json(&summary.rms);
+        obj.insert("variant".into(), serde_json::json!(settings.params.kind.name()));
+        obj.insert("speed".into(), serde_json::json!(settings.speed));
+        obj.insert("road".into(), serde_json::json!(spec.road.describe()));
+        obj.insert("seed".into(), serde_json::json!(spec.seed));
+        obj.insert("rate_hz".into(), serde_json::json!(settings.rate_hz));
+        obj.insert("duration".into(), serde_json::json!(a.duration));
+        obj.insert("warmup".into(), serde_json::json!(a.warmup));
+        obj.insert("samples".into(), serde_json::json!(summary.samples));
+        obj.insert("params".into(), serde_json::to_value(settings.params)?);
+        obj.insert("wall_s".into(), serde_json::json!(wall));
+        println!("{}", serde_json::Value::Object(obj));
+    } else {
+        println!(
+            "variant {} | speed {} m/s | road {} | seed {} | step {} s | RMS over ({}, {}] s, {} samples",
+            settings.params.kind, settings.speed, spec.road.describe(), spec.seed, spec.dt, a.warmup, a.duration, summary.samples
+        );
+        for ((label, unit), v) in Indicators::LABELS.iter().zip(Indicators::UNITS).zip(summary.rms.to_array()) {
+            println!("  {label:<30} {v:>14.6e} {unit}");
+        }
+        eprintln!("({:.0} simulated s per wall s)", a.duration / wall.max(1e-9));
+    }
+    Ok(())
+}

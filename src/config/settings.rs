@@ -1,0 +1,185 @@
+//! Everything a plant run is configured by, as plain values.
+
+use crate::physics::{AbsorberKind, HalfCarParams, ParamError, Range};
+use crate::road::iso8608::{self, OuSpec};
+use crate::road::RoadSpec;
+use std::fmt;
+use std::str::FromStr;
+
+/// Where the road comes from (`road.source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RoadSource {
+    /// Generated ISO 8608 random road (SPEC 4).
+    Iso8608,
+    /// Generated harmonic road.
+    Harmonic,
+    /// Samples received on the `road` topic.
+    Topic,
+    /// Samples replayed from `road.file` (CSV or MCAP recording).
+    File,
+}
+
+impl RoadSource {
+    pub const NAMES: [&'static str; 4] = ["iso8608", "harmonic", "topic", "file"];
+    pub fn name(self) -> &'static str {
+        match self {
+            RoadSource::Iso8608 => "iso8608",
+            RoadSource::Harmonic => "harmonic",
+            RoadSource::Topic => "topic",
+            RoadSource::File => "file",
+        }
+    }
+}
+
+impl fmt::Display for RoadSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for RoadSource {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "iso8608" | "iso" => Ok(RoadSource::Iso8608),
+            "harmonic" => Ok(RoadSource::Harmonic),
+            "topic" => Ok(RoadSource::Topic),
+            "file" => Ok(RoadSource::File),
+            _ => Err(format!("unknown road source '{s}': allowed are {}", RoadSource::NAMES.join(", "))),
+        }
+    }
+}
+
+/// Road settings (`road.*`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadSettings {
+    pub source: RoadSource,
+    pub gq_n0: f64,
+    pub n_min: f64,
+    pub seed: i64,
+    pub amplitude: f64,
+    pub frequency: f64,
+    pub file: String,
+}
+
+/// The full configuration of a plant: physics, road and the loop around them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantSettings {
+    pub params: HalfCarParams,
+    /// Vehicle speed, m/s.
+    pub speed: f64,
+    pub road: RoadSettings,
+    /// Integration rate, Hz (step `1/rate_hz`).
+    pub rate_hz: f64,
+    /// Rate of `metrics` and `state`, Hz (at most `rate_hz`).
+    pub publish_rate_hz: f64,
+    /// Sliding RMS window of the metrics, s.
+    pub rms_window_s: f64,
+    /// Run on simulated time and publish `/clock` instead of following the wall clock.
+    pub sim_time: bool,
+    /// In sim time: simulated seconds per wall second; 0 runs as fast as possible.
+    pub real_time_factor: f64,
+    /// Stop after this much simulated time, s (0: run until stopped).
+    pub stop_after_s: f64,
+    /// Actuator force falls back to zero when no command arrived for this long, s.
+    pub actuator_timeout_s: f64,
+    /// Period of the one-line status on stderr, s (0: off).
+    pub status_period_s: f64,
+    pub record_enabled: bool,
+    /// Recording file; empty: a timestamped file under `recordings/`.
+    pub record_path: String,
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        PlantSettings {
+            params: HalfCarParams::defaults(AbsorberKind::Ides),
+            speed: 15.0,
+            road: RoadSettings {
+                source: RoadSource::Iso8608,
+                gq_n0: iso8608::STUDY_GQ_N0,
+                n_min: 0.011,
+                seed: 1,
+                amplitude: 0.04,
+                frequency: 1.5,
+                file: String::new(),
+            },
+            rate_hz: 1000.0,
+            publish_rate_hz: 100.0,
+            rms_window_s: 5.0,
+            sim_time: false,
+            real_time_factor: 1.0,
+            stop_after_s: 0.0,
+            actuator_timeout_s: 0.1,
+            status_period_s: 5.0,
+            record_enabled: true,
+            record_path: String::new(),
+        }
+    }
+}
+
+pub mod limits {
+    use super::Range;
+    pub const RATE_HZ: Range = Range::new(10.0, 20_000.0, "Hz");
+    pub const PUBLISH_RATE_HZ: Range = Range::new(0.1, 20_000.0, "Hz");
+    pub const RMS_WINDOW_S: Range = Range::new(0.01, 3600.0, "s");
+    pub const REAL_TIME_FACTOR: Range = Range::new(0.0, 1e6, "");
+    pub const STOP_AFTER_S: Range = Range::new(0.0, 1e9, "s");
+    pub const ACTUATOR_TIMEOUT_S: Range = Range::new(0.0, 3600.0, "s");
+    pub const STATUS_PERIOD_S: Range = Range::new(0.0, 3600.0, "s");
+    pub const AMPLITUDE: Range = Range::new(0.0, 1.0, "m");
+    pub const FREQUENCY: Range = Range::new(0.0, 200.0, "Hz");
+    pub const SEED: Range = Range::new(0.0, 9.007_199_254_740_992e15, "");
+}
+
+impl PlantSettings {
+    /// Validate everything; the first offending parameter is named.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.params.validate()?;
+        self.ou_spec().validate()?;
+        limits::AMPLITUDE.check("road.amplitude", self.road.amplitude)?;
+        limits::FREQUENCY.check("road.frequency", self.road.frequency)?;
+        limits::SEED.check("road.seed", self.road.seed as f64)?;
+        limits::RATE_HZ.check("rate_hz", self.rate_hz)?;
+        limits::PUBLISH_RATE_HZ.check("publish_rate_hz", self.publish_rate_hz)?;
+        if self.publish_rate_hz > self.rate_hz {
+            return Err(ParamError::new(
+                "publish_rate_hz",
+                self.publish_rate_hz,
+                format!("at most rate_hz = {} Hz", self.rate_hz),
+            ));
+        }
+        limits::RMS_WINDOW_S.check("rms_window_s", self.rms_window_s)?;
+        limits::REAL_TIME_FACTOR.check("real_time_factor", self.real_time_factor)?;
+        limits::STOP_AFTER_S.check("stop_after_s", self.stop_after_s)?;
+        limits::ACTUATOR_TIMEOUT_S.check("actuator_timeout_s", self.actuator_timeout_s)?;
+        limits::STATUS_PERIOD_S.check("status_period_s", self.status_period_s)?;
+        Ok(())
+    }
+
+    pub fn ou_spec(&self) -> OuSpec {
+        OuSpec { gq_n0: self.road.gq_n0, n0: 0.1, n_min: self.road.n_min, speed: self.speed }
+    }
+
+    /// Integration step, s.
+    pub fn dt(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
+    /// The road spec for the generated sources; `None` for topic and file, whose samples come
+    /// from outside.
+    pub fn generated_road(&self) -> Option<RoadSpec> {
+        match self.road.source {
+            RoadSource::Iso8608 => Some(RoadSpec::Iso { gq_n0: self.road.gq_n0, n_min: self.road.n_min }),
+            RoadSource::Harmonic => {
+                Some(RoadSpec::Harmonic { amplitude: self.road.amplitude, frequency: self.road.frequency })
+            }
+            RoadSource::Topic | RoadSource::File => None,
+        }
+    }
+
+    /// Road seed as the generator takes it.
+    pub fn seed(&self) -> u64 {
+        self.road.seed as u64
+    }
+}
