@@ -11,5 +11,6 @@ pub mod integrate;
 pub mod io;
 pub mod metrics;
 pub mod physics;
+pub mod plot;
 pub mod road;
 pub mod sim;
