@@ -8,6 +8,7 @@
 pub mod cli;
 pub mod config;
 pub mod integrate;
+pub mod interface;
 pub mod io;
 pub mod metrics;
 pub mod physics;
