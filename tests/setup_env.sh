@@ -10,6 +10,8 @@ want="$(cat "$here/tests/requirements.txt" | sha256sum | cut -d' ' -f1)"
 need_apt=()
 command -v unshare >/dev/null || need_apt+=(util-linux)
 command -v ip >/dev/null || need_apt+=(iproute2)
+command -v cmake >/dev/null || need_apt+=(cmake)
+command -v c++ >/dev/null || need_apt+=(g++)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup_env: installing ${need_apt[*]} (apt)"
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}"
@@ -24,4 +26,32 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
   echo "$want" > "$stamp"
 else
   echo "setup_env: reusing $venv"
+fi
+
+# half_car_msgs for Python, built from msg/ with the ament/rosidl CMake pipeline of the wheels
+# (ROS-NOTES 3), installed into the venv prefix. Rebuilt only when msg/ or the venv changed.
+msgs="$here/msg/half_car_msgs"
+msg_stamp="$venv/.half_car_msgs.sha256"
+msg_want="$( (cat "$stamp"; find "$msgs" -type f | sort | xargs cat) | sha256sum | cut -d' ' -f1)"
+if [ "$(cat "$msg_stamp" 2>/dev/null)" != "$msg_want" ] || ! "$venv/bin/python" -c "import half_car_msgs.msg" 2>/dev/null; then
+  echo "setup_env: building half_car_msgs for Python"
+  py_inc="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
+  np_inc="$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')"
+  # The wheels' exported CMake targets name the wheel builder's Python include paths.
+  grep -rlE '/opt/python/cp3[0-9]+-cp3[0-9]+' "$venv/share" --include='*.cmake' 2>/dev/null | while read -r f; do
+    sed -i -E "s#/opt/python/cp3[0-9]+-cp3[0-9]+/lib/python3\.[0-9]+/site-packages/numpy/(_core|core)/include#$np_inc#g; s#/opt/python/cp3[0-9]+-cp3[0-9]+/include/python3\.[0-9]+#$py_inc#g" "$f"
+  done
+  build="$here/.cache/half_car_msgs_build"
+  rm -rf "$build"
+  export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH"
+  cmake -S "$msgs" -B "$build" -DCMAKE_INSTALL_PREFIX="$venv" -DPython3_EXECUTABLE="$venv/bin/python" \
+    -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release >"$build.log" 2>&1 \
+    && cmake --build "$build" -j2 >>"$build.log" 2>&1 \
+    && cmake --install "$build" >>"$build.log" 2>&1 \
+    || { tail -40 "$build.log"; echo "setup_env: building half_car_msgs failed (log: $build.log)"; exit 1; }
+  "$venv/bin/python" -c "from half_car_msgs.msg import Metrics, State, RoadProfile, ActuatorForce" \
+    || { echo "setup_env: half_car_msgs built but does not import"; exit 1; }
+  echo "$msg_want" > "$msg_stamp"
+else
+  echo "setup_env: reusing half_car_msgs"
 fi
