@@ -14,4 +14,5 @@ pub mod metrics;
 pub mod physics;
 pub mod plot;
 pub mod road;
+pub mod ros;
 pub mod sim;

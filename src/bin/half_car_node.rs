@@ -1,0 +1,40 @@
+//! `half_car_node`: the half-car plant as a ROS 2 node. See docs/ros_node.md.
+//! Usage: half_car_node [--ros-args -p name:=value --params-file F.yaml -r __ns:=/car1 ...]
+
+use half_car::ros::{args, node};
+
+fn main() {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if argv.iter().take_while(|a| *a != "--ros-args").any(|a| a == "-h" || a == "--help") {
+        println!("{}", HELP);
+        return;
+    }
+    let result = args::parse(&argv, "half_car").map_err(anyhow::Error::msg).and_then(|a| {
+        if let Some(extra) = a.other.first() {
+            anyhow::bail!("unexpected argument '{extra}': node options go after --ros-args (see --help)");
+        }
+        node::run(&a, node::NodeExtras::default())
+    });
+    match result {
+        Ok(summary) => {
+            eprintln!("half_car_node summary: {}", serde_json::to_string(&summary).unwrap_or_default());
+        }
+        Err(e) => {
+            eprintln!("half_car_node: error: {e:#}");
+            std::process::exit(2);
+        }
+    }
+}
+
+const HELP: &str = "half_car_node: half-car suspension plant (IDES/INES energy sinks) as a ROS 2 node
+
+Usage: half_car_node [--ros-args ARGS...]
+
+ROS arguments (as rclcpp takes them):
+  -p NAME:=VALUE          set a parameter (e.g. -p absorber:=ines -p front.b:=150.0)
+  --params-file FILE      ROS 2 parameter YAML (e.g. params/ides.yaml)
+  -r __ns:=/NS            namespace;  -r __node:=NAME  node name (default half_car)
+  -r FROM:=TO             remap a topic (e.g. -r ~/road:=/road)
+Environment: ROS_DOMAIN_ID (default 0).
+Topics: ~/metrics, ~/state (published), ~/road, ~/actuator_force (subscribed), /diagnostics, /clock (sim time).
+On exit a one-line JSON summary of the loop timing is printed to stderr.";

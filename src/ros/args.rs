@@ -1,0 +1,226 @@
+//! The ROS 2 command line as rclcpp nodes take it (ros2-client parses none of it):
+//! `--ros-args -p name:=value --params-file F.yaml -r __ns:=/car1 -r __node:=name -r from:=to`,
+//! plus name resolution (`~/x`, relative, absolute) and remapping of topic names.
+
+use crate::config::{yaml, ParamValue};
+
+/// What the command line asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RosArgs {
+    /// Node base name (`__node`), default given by the caller.
+    pub node_name: String,
+    /// Node namespace (`__ns`), absolute, `/` by default.
+    pub namespace: String,
+    /// Parameter overrides in the order given: each params file's entries, then `-p` values,
+    /// as they appeared on the line (later ones win).
+    pub params: Vec<(String, ParamValue)>,
+    /// Topic remaps `from:=to`, as written (resolved when a name is looked up).
+    pub remaps: Vec<(String, String)>,
+    /// Arguments outside `--ros-args ... --` (the node's own).
+    pub other: Vec<String>,
+}
+
+enum ParamSource {
+    File(String),
+    Override(String, ParamValue),
+}
+
+/// Parse `args` (without the program name). Parameter files are read here (the node's
+/// fully qualified name selects their sections), so errors name the file.
+pub fn parse(args: &[String], default_node: &str) -> Result<RosArgs, String> {
+    let mut out = RosArgs {
+        node_name: default_node.to_string(),
+        namespace: "/".to_string(),
+        params: Vec::new(),
+        remaps: Vec::new(),
+        other: Vec::new(),
+    };
+    let mut sources: Vec<ParamSource> = Vec::new();
+    let mut in_ros = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if !in_ros {
+            if a == "--ros-args" {
+                in_ros = true;
+            } else {
+                out.other.push(a.clone());
+            }
+            continue;
+        }
+        let mut value_of = |flag: &str| it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
+        match a.as_str() {
+            "--" => in_ros = false,
+            "--ros-args" => {}
+            "-p" | "--param" => {
+                let v = value_of(a)?;
+                let (name, text) = v
+                    .split_once(":=")
+                    .ok_or_else(|| format!("-p '{v}': write -p name:=value, e.g. -p front.b:=150.0"))?;
+                if name.is_empty() {
+                    return Err(format!("-p '{v}': empty parameter name"));
+                }
+                sources.push(ParamSource::Override(name.to_string(), ParamValue::parse_cli(text)));
+            }
+            "--params-file" => sources.push(ParamSource::File(value_of(a)?)),
+            "-r" | "--remap" => {
+                let v = value_of(a)?;
+                let (from, to) =
+                    v.split_once(":=").ok_or_else(|| format!("-r '{v}': write -r from:=to, e.g. -r __ns:=/car1"))?;
+                // `nodename:from:=to` applies the rule to one node only.
+                let from = match from.split_once(':') {
+                    Some((node, rest)) if node == default_node || node == out.node_name => rest,
+                    Some(_) => continue,
+                    None => from,
+                };
+                match from {
+                    "__ns" => out.namespace = normalize_namespace(to)?,
+                    "__node" | "__name" => {
+                        check_token(to).map_err(|e| format!("-r __node:={to}: {e}"))?;
+                        out.node_name = to.to_string();
+                    }
+                    _ if from.is_empty() || to.is_empty() => return Err(format!("-r '{v}': empty name")),
+                    _ => out.remaps.push((from.to_string(), to.to_string())),
+                }
+            }
+            // Accepted for compatibility with launch tools; logging goes to stderr and /rosout.
+            "--log-level" | "--log-config-file" | "-e" | "--enclave" => {
+                value_of(a)?;
+            }
+            "--enable-rosout-logs" | "--disable-rosout-logs" | "--enable-stdout-logs" | "--disable-stdout-logs"
+            | "--enable-external-lib-logs" | "--disable-external-lib-logs" => {}
+            other => {
+                return Err(format!(
+                    "unknown ROS argument '{other}': allowed are -p name:=value, --params-file FILE, -r from:=to (incl. __ns, __node), --log-level LEVEL"
+                ))
+            }
+        }
+    }
+    let fqn = out.fully_qualified_name();
+    for s in sources {
+        match s {
+            ParamSource::Override(n, v) => out.params.push((n, v)),
+            ParamSource::File(path) => {
+                let text = std::fs::read_to_string(&path).map_err(|e| format!("--params-file {path}: {e}"))?;
+                let p = yaml::parse_params_file(&text, &fqn).map_err(|e| format!("--params-file {path}: {e}"))?;
+                out.params.extend(p);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn check_token(t: &str) -> Result<(), String> {
+    let ok_start = t.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
+    if !ok_start || !t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || t.contains("__") {
+        return Err(format!("'{t}' is not a valid name token (letters, digits, single underscores; not starting with a digit)"));
+    }
+    Ok(())
+}
+
+fn normalize_namespace(ns: &str) -> Result<String, String> {
+    let body = ns.trim_start_matches('/').trim_end_matches('/');
+    if body.is_empty() {
+        return Ok("/".into());
+    }
+    for tok in body.split('/') {
+        check_token(tok).map_err(|e| format!("-r __ns:={ns}: {e}"))?;
+    }
+    Ok(format!("/{body}"))
+}
+
+impl RosArgs {
+    /// `/ns/node`.
+    pub fn fully_qualified_name(&self) -> String {
+        if self.namespace == "/" {
+            format!("/{}", self.node_name)
+        } else {
+            format!("{}/{}", self.namespace, self.node_name)
+        }
+    }
+
+    /// Resolve a name as rcl does (`~/x` in the node's name, `x` in its namespace, `/x` as is),
+    /// then apply the first remap rule whose resolved `from` matches.
+    pub fn resolve(&self, name: &str) -> String {
+        let resolved = self.expand(name);
+        for (from, to) in &self.remaps {
+            if self.expand(from) == resolved {
+                return self.expand(to);
+            }
+        }
+        resolved
+    }
+
+    fn expand(&self, name: &str) -> String {
+        let fqn = self.fully_qualified_name();
+        if name == "~" {
+            fqn
+        } else if let Some(rest) = name.strip_prefix("~/") {
+            format!("{fqn}/{rest}")
+        } else if name.starts_with('/') {
+            name.to_string()
+        } else if self.namespace == "/" {
+            format!("/{name}")
+        } else {
+            format!("{}/{name}", self.namespace)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(s: &[&str]) -> Vec<String> {
+        s.iter().map(|x| x.to_string()).collect()
+    }
+
+    #[test]
+    fn parses_like_rclcpp() {
+        let dir = std::env::temp_dir().join(format!("half_car_args_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("p.yaml");
+        std::fs::write(&f, "/car1/plant:\n  ros__parameters:\n    speed: 20.0\n    front: {b: 100.0}\nplant:\n  ros__parameters:\n    speed: 10.0\n").unwrap();
+        let a = parse(
+            &v(&[
+                "--verbose", "--ros-args", "-r", "__ns:=/car1", "-r", "__node:=plant", "--params-file", f.to_str().unwrap(),
+                "-p", "front.b:=150", "-p", "absorber:=ines", "-r", "~/metrics:=/m", "-r", "road:=/shared/road", "--",
+                "tail",
+            ]),
+            "half_car",
+        )
+        .unwrap();
+        assert_eq!(a.fully_qualified_name(), "/car1/plant");
+        assert_eq!(a.other, v(&["--verbose", "tail"]));
+        // File first (the fully qualified section wins over the bare name), then -p in order.
+        assert_eq!(
+            a.params,
+            vec![
+                ("speed".into(), ParamValue::Double(20.0)),
+                ("front.b".into(), ParamValue::Double(100.0)),
+                ("front.b".into(), ParamValue::Integer(150)),
+                ("absorber".into(), ParamValue::String("ines".into())),
+            ]
+        );
+        assert_eq!(a.resolve("~/metrics"), "/m");
+        assert_eq!(a.resolve("~/state"), "/car1/plant/state");
+        assert_eq!(a.resolve("road"), "/shared/road");
+        assert_eq!(a.resolve("/diagnostics"), "/diagnostics");
+        assert_eq!(a.resolve("diagnostics"), "/car1/diagnostics");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn refuses_bad_arguments_with_the_reason() {
+        let e = parse(&v(&["--ros-args", "-p", "front.b=150"]), "half_car").unwrap_err();
+        assert!(e.contains("name:=value"), "{e}");
+        let e = parse(&v(&["--ros-args", "-r", "__ns:=/1bad"]), "half_car").unwrap_err();
+        assert!(e.contains("not a valid name"), "{e}");
+        let e = parse(&v(&["--ros-args", "--bogus"]), "half_car").unwrap_err();
+        assert!(e.contains("unknown ROS argument '--bogus'"), "{e}");
+        let e = parse(&v(&["--ros-args", "--params-file", "/nonexistent.yaml"]), "half_car").unwrap_err();
+        assert!(e.contains("/nonexistent.yaml"), "{e}");
+        let a = parse(&v(&["--ros-args", "-r", "__ns:=/"]), "half_car").unwrap();
+        assert_eq!(a.fully_qualified_name(), "/half_car");
+        assert_eq!(a.resolve("~/metrics"), "/half_car/metrics");
+    }
+}

@@ -1,0 +1,198 @@
+//! Health of the plant loop: tick period and lateness statistics, overruns, rejected inputs and
+//! faults, as `diagnostic_msgs/DiagnosticArray` on `/diagnostics` and as the exit summary.
+
+use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use ros2_interfaces_jazzy_serde::std_msgs::msg::Header;
+
+/// Lateness histogram with 1 us bins up to 100 ms (overflow in the last bin): percentiles over
+/// a whole run without keeping every sample.
+#[derive(Clone, Debug)]
+pub struct Histogram {
+    bins: Vec<u64>,
+    count: u64,
+    max_ns: u64,
+}
+
+const BIN_NS: u64 = 1_000;
+const N_BINS: usize = 100_000;
+
+impl Default for Histogram {
+    fn default() -> Self {
+        Histogram { bins: vec![0; N_BINS + 1], count: 0, max_ns: 0 }
+    }
+}
+
+impl Histogram {
+    pub fn push(&mut self, ns: u64) {
+        self.bins[((ns / BIN_NS) as usize).min(N_BINS)] += 1;
+        self.count += 1;
+        self.max_ns = self.max_ns.max(ns);
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    pub fn max_s(&self) -> f64 {
+        self.max_ns as f64 * 1e-9
+    }
+
+    /// Upper edge of the bin holding the q-quantile, s (resolution 1 us).
+    pub fn quantile_s(&self, q: f64) -> f64 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let rank = ((q * self.count as f64).ceil() as u64).clamp(1, self.count);
+        let mut seen = 0;
+        for (i, n) in self.bins.iter().enumerate() {
+            seen += n;
+            if seen >= rank {
+                return ((i as u64 + 1) * BIN_NS) as f64 * 1e-9;
+            }
+        }
+        self.max_s()
+    }
+
+    /// Fraction of samples above `s` seconds (bin resolution).
+    pub fn fraction_above(&self, s: f64) -> f64 {
+        let from = ((s * 1e9) as u64 / BIN_NS) as usize;
+        let n: u64 = self.bins[from.min(N_BINS)..].iter().sum();
+        n as f64 / self.count.max(1) as f64
+    }
+}
+
+/// Counters of the loop, cumulative since start.
+#[derive(Clone, Debug, Default)]
+pub struct Counters {
+    /// Wake-ups of the loop.
+    pub ticks: u64,
+    /// Deadlines that passed while a previous tick was still late (their steps were integrated
+    /// by the late tick).
+    pub overruns: u64,
+    pub road_rejected_nonfinite: u64,
+    pub road_rejected_out_of_order: u64,
+    pub road_ignored_not_topic: u64,
+    pub actuator_rejected_nonfinite: u64,
+    pub integration_faults: u64,
+    pub publish_errors: u64,
+    pub sink_dropped: u64,
+    pub last_fault: String,
+}
+
+/// Statistics of the last diagnostics window (one second of wall time).
+#[derive(Clone, Debug, Default)]
+pub struct Window {
+    lateness_ns: Vec<u64>,
+    period_ns: Vec<u64>,
+}
+
+impl Window {
+    pub fn push(&mut self, lateness_ns: u64, period_ns: Option<u64>) {
+        self.lateness_ns.push(lateness_ns);
+        if let Some(p) = period_ns {
+            self.period_ns.push(p);
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.lateness_ns.clear();
+        self.period_ns.clear();
+    }
+}
+
+fn pct(sorted: &[u64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let i = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    sorted[i] as f64 * 1e-9
+}
+
+/// What one /diagnostics message reports besides the counters.
+pub struct Snapshot<'a> {
+    pub hardware_id: &'a str,
+    pub name: &'a str,
+    pub mode: &'a str,
+    pub sim_time: f64,
+    pub rate_hz: f64,
+    /// Simulated minus elapsed wall time (wall-clock and paced sim-time modes), s.
+    pub drift_s: Option<f64>,
+    pub real_time_factor: f64,
+    pub counters: &'a Counters,
+}
+
+/// The DiagnosticArray of one window. Level: ERROR after an integration fault, WARN when the
+/// window had overruns or rejected inputs, OK otherwise.
+pub fn report(header: Header, snap: &Snapshot, window: &mut Window, overruns_in_window: u64, rejected_in_window: u64) -> DiagnosticArray {
+    window.lateness_ns.sort_unstable();
+    window.period_ns.sort_unstable();
+    let c = snap.counters;
+    let period_mean = if window.period_ns.is_empty() {
+        0.0
+    } else {
+        window.period_ns.iter().sum::<u64>() as f64 / window.period_ns.len() as f64 * 1e-9
+    };
+    let f = |x: f64| format!("{x:.6e}");
+    let mut values = vec![
+        ("mode", snap.mode.to_string()),
+        ("sim_time_s", format!("{:.6}", snap.sim_time)),
+        ("rate_hz", snap.rate_hz.to_string()),
+        ("real_time_factor_measured", format!("{:.4}", snap.real_time_factor)),
+        ("ticks_in_window", window.lateness_ns.len().to_string()),
+        ("period_mean_s", f(period_mean)),
+        ("period_min_s", f(window.period_ns.first().map_or(0.0, |&x| x as f64 * 1e-9))),
+        ("period_max_s", f(window.period_ns.last().map_or(0.0, |&x| x as f64 * 1e-9))),
+        ("lateness_p50_s", f(pct(&window.lateness_ns, 0.5))),
+        ("lateness_p99_s", f(pct(&window.lateness_ns, 0.99))),
+        ("lateness_max_s", f(window.lateness_ns.last().map_or(0.0, |&x| x as f64 * 1e-9))),
+        ("overruns_in_window", overruns_in_window.to_string()),
+        ("overruns_total", c.overruns.to_string()),
+        ("ticks_total", c.ticks.to_string()),
+        ("road_rejected_nonfinite", c.road_rejected_nonfinite.to_string()),
+        ("road_rejected_out_of_order", c.road_rejected_out_of_order.to_string()),
+        ("road_ignored_not_topic_source", c.road_ignored_not_topic.to_string()),
+        ("actuator_rejected_nonfinite", c.actuator_rejected_nonfinite.to_string()),
+        ("integration_faults", c.integration_faults.to_string()),
+        ("publish_errors", c.publish_errors.to_string()),
+        ("recorder_dropped", c.sink_dropped.to_string()),
+        ("last_fault", c.last_fault.clone()),
+    ];
+    if let Some(d) = snap.drift_s {
+        values.push(("drift_s", f(d)));
+    }
+    let (level, message) = if c.integration_faults > 0 {
+        (DiagnosticStatus::ERROR, format!("integration fault: {}", c.last_fault))
+    } else if overruns_in_window > 0 || rejected_in_window > 0 {
+        (DiagnosticStatus::WARN, format!("{overruns_in_window} overruns, {rejected_in_window} rejected inputs in the last window"))
+    } else {
+        (DiagnosticStatus::OK, "running".to_string())
+    };
+    window.clear();
+    DiagnosticArray {
+        header,
+        status: vec![DiagnosticStatus {
+            level,
+            name: snap.name.to_string(),
+            message,
+            hardware_id: snap.hardware_id.to_string(),
+            values: values.into_iter().map(|(k, v)| KeyValue { key: k.to_string(), value: v }).collect(),
+        }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_quantiles_match_sorted_samples() {
+        let mut h = Histogram::default();
+        // 1..=1000 us, uniformly: p50 = 500 us, p99 = 990 us (bin upper edges: +1 us).
+        for us in 1..=1000u64 {
+            h.push(us * 1000 - 1);
+        }
+        assert!((h.quantile_s(0.5) - 500e-6).abs() < 1.5e-6, "{}", h.quantile_s(0.5));
+        assert!((h.quantile_s(0.99) - 990e-6).abs() < 1.5e-6, "{}", h.quantile_s(0.99));
+        assert!((h.fraction_above(900e-6) - 0.1).abs() < 0.002);
+    }
+}

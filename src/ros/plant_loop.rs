@@ -1,0 +1,690 @@
+//! The fixed-rate loop of the node: integrates the plant on absolute deadlines (no drift), a late
+//! tick integrates every step it missed and counts the overruns; wall-clock mode, or sim time
+//! paced by `real_time_factor` (0: as fast as possible) with `/clock`.
+//!
+//! Transport-free: messages go through [`PlantIo`] (DDS in `node.rs`), settings arrive on a
+//! channel, log lines leave on one. Nothing here blocks except the deadline sleep.
+
+use super::diagnostics::{self, Counters, Histogram, Snapshot, Window};
+use crate::config::{PlantSettings, RoadSource};
+use crate::interface::{ActuatorForce, Header, Metrics, RoadProfile, State, Time};
+use crate::metrics::WindowRms;
+use crate::physics::Ix;
+use crate::road::{AnyRoad, ProfileRoad, RoadSamples, RoadSpec};
+use crate::sim::{Sample, Simulation};
+use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
+
+// ---------------------------------------------------------------------------------------------
+// Clock and pacing
+
+/// CLOCK_MONOTONIC, ns.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: valid pointer to a timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Wall clock (Unix epoch), ns.
+pub fn wall_ns() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+/// Sleep until an absolute CLOCK_MONOTONIC time (no relative-sleep drift).
+fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec { tv_sec: (deadline_ns / 1_000_000_000) as _, tv_nsec: (deadline_ns % 1_000_000_000) as _ };
+    // SAFETY: valid timespec; EINTR just repeats the same absolute sleep.
+    while unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) }
+        == libc::EINTR
+    {}
+}
+
+/// Ask the kernel not to coalesce this thread's timers (default slack is 50 us).
+pub fn tight_timer_slack() {
+    // SAFETY: PR_SET_TIMERSLACK takes an integer; it only affects the calling thread.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
+}
+
+/// One wake-up of the pacer.
+#[derive(Clone, Copy, Debug)]
+pub struct Tick {
+    /// Index of the newest deadline that has passed (deadline k = start + k period).
+    pub index: u64,
+    /// How late the wake-up was after its deadline, ns.
+    pub lateness_ns: u64,
+    /// Deadlines that passed while this tick was late (0 on time).
+    pub missed: u64,
+    /// Monotonic time of the wake-up, ns.
+    pub now_ns: u64,
+}
+
+/// Absolute-deadline pacer: deadline k is `start + round(k period)`, so rounding never
+/// accumulates. The node's loop and the benchmark's bare floor loop both use this.
+#[derive(Clone, Debug)]
+pub struct Pacer {
+    start_ns: u64,
+    period_ns: f64,
+    next: u64,
+}
+
+impl Pacer {
+    pub fn new(period_s: f64, start_ns: u64) -> Pacer {
+        Pacer { start_ns, period_ns: period_s * 1e9, next: 1 }
+    }
+
+    pub fn start_ns(&self) -> u64 {
+        self.start_ns
+    }
+
+    pub fn deadline(&self, k: u64) -> u64 {
+        self.start_ns + (k as f64 * self.period_ns).round() as u64
+    }
+
+    /// Sleep to the next deadline; if it has already passed, return at once and report how
+    /// many further deadlines passed too.
+    pub fn wait(&mut self) -> Tick {
+        let d = self.deadline(self.next);
+        if monotonic_ns() < d {
+            sleep_until(d);
+        }
+        let now = monotonic_ns();
+        let passed = ((now.saturating_sub(self.start_ns)) as f64 / self.period_ns).floor() as u64;
+        let index = passed.max(self.next);
+        let tick = Tick { index, lateness_ns: now.saturating_sub(d), missed: index - self.next, now_ns: now };
+        self.next = index + 1;
+        tick
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Interfaces of the loop
+
+/// The loop's view of the transport. Implementations must not block.
+pub trait PlantIo {
+    fn publish_metrics(&mut self, m: &Metrics) -> Result<(), String>;
+    fn publish_state(&mut self, s: &State) -> Result<(), String>;
+    fn publish_clock(&mut self, t: Time) -> Result<(), String>;
+    fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), String>;
+    fn take_road(&mut self) -> Option<RoadProfile>;
+    fn take_actuator(&mut self) -> Option<ActuatorForce>;
+    /// Messages a recorder sink had to drop so far.
+    fn sink_dropped(&self) -> u64 {
+        0
+    }
+}
+
+/// A validated change of settings, with the road already built when road.* or speed changed
+/// (file reads and generator set-up happen on the parameter thread, not here).
+pub struct Retune {
+    pub settings: PlantSettings,
+    pub road: Option<AnyRoad>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Level {
+    Info,
+    Warn,
+    Error,
+}
+
+/// A log line for the main thread to write to stderr and /rosout.
+pub struct LogLine {
+    pub level: Level,
+    pub text: String,
+}
+
+/// Does a change from `old` to `new` need a new road?
+pub fn road_changed(old: &PlantSettings, new: &PlantSettings) -> bool {
+    old.road != new.road || old.speed != new.speed
+}
+
+/// The road of `settings`; `profile` holds the samples of the `file` source.
+pub fn build_road(settings: &PlantSettings, profile: Option<Arc<RoadSamples>>) -> Result<AnyRoad, String> {
+    let wheelbase = settings.params.vehicle.wheelbase();
+    if settings.road.source == RoadSource::Topic {
+        return Ok(AnyRoad::Profile(ProfileRoad::streaming(crate::road::wheelbase_delay(wheelbase, settings.speed), false)));
+    }
+    let spec = match (settings.generated_road(), profile) {
+        (Some(r), _) => r,
+        (None, Some(p)) => RoadSpec::Profile(p),
+        (None, None) => return Err(format!("road.source '{}' needs road samples", settings.road.source)),
+    };
+    Ok(spec.build(wheelbase, settings.speed, settings.dt(), settings.seed()))
+}
+
+/// The simulation the node starts with: exactly what `RunSpec::build` gives `half_car simulate`
+/// for the same settings (same samples), or a streaming road for `road.source = topic`.
+pub fn initial_simulation(settings: &PlantSettings, profile: Option<Arc<RoadSamples>>) -> Result<Simulation<AnyRoad>, String> {
+    if settings.road.source == RoadSource::Topic {
+        return Ok(Simulation::new(settings.params, build_road(settings, None)?, settings.dt()));
+    }
+    Ok(settings.run_spec(profile)?.build())
+}
+
+/// What the loop measured, for the exit summary and the benchmark.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Summary {
+    pub mode: String,
+    pub rate_hz: f64,
+    pub steps: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub real_time_factor: f64,
+    pub ticks: u64,
+    pub lateness_p50_s: f64,
+    pub lateness_p99_s: f64,
+    pub lateness_max_s: f64,
+    pub late_over_1ms_fraction: f64,
+    pub overruns: u64,
+    /// Simulated time minus paced wall time since the last re-pacing, s (paced modes).
+    pub drift_s: Option<f64>,
+    pub integration_faults: u64,
+    pub road_rejected: u64,
+    pub publish_errors: u64,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The loop
+
+pub struct PlantLoop<I: PlantIo> {
+    pub settings: PlantSettings,
+    sim: Simulation<AnyRoad>,
+    io: I,
+    window: WindowRms,
+    /// Stamps are `time_base_ns + sim time` (wall mode: the Unix time the loop started).
+    time_base_ns: u64,
+    frame_id: String,
+    name: String,
+    last_publish_index: Option<u64>,
+    actuator: [f64; 2],
+    actuator_time: Option<f64>,
+    topic_road_fresh: bool,
+    counters: Counters,
+    log: Sender<LogLine>,
+}
+
+/// Where the pacing restarted (rate or real-time-factor change).
+struct Segment {
+    pacer: Option<Pacer>,
+    steps0: u64,
+    sim_t0: f64,
+    wall0_ns: u64,
+    rtf: f64,
+}
+
+impl<I: PlantIo> PlantLoop<I> {
+    pub fn new(settings: PlantSettings, sim: Simulation<AnyRoad>, io: I, name: &str, log: Sender<LogLine>) -> Self {
+        let window = WindowRms::new(window_len(&settings));
+        let topic_road_fresh = settings.road.source == RoadSource::Topic;
+        PlantLoop {
+            settings,
+            sim,
+            io,
+            window,
+            time_base_ns: 0,
+            frame_id: "base_link".into(),
+            name: name.to_string(),
+            last_publish_index: None,
+            actuator: [0.0; 2],
+            actuator_time: None,
+            topic_road_fresh,
+            counters: Counters::default(),
+            log,
+        }
+    }
+
+    pub fn simulation(&self) -> &Simulation<AnyRoad> {
+        &self.sim
+    }
+
+    fn say(&self, level: Level, text: String) {
+        let _ = self.log.send(LogLine { level, text });
+    }
+
+    fn stamp(&self, t: f64) -> Time {
+        let ns = self.time_base_ns + (t * 1e9).round() as u64;
+        Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
+    }
+
+    /// A message stamp as simulated time.
+    fn sim_time_of(&self, stamp: &Time) -> f64 {
+        let ns = stamp.sec as i128 * 1_000_000_000 + stamp.nanosec as i128 - self.time_base_ns as i128;
+        ns as f64 * 1e-9
+    }
+
+    fn apply(&mut self, r: Retune) {
+        let old = std::mem::replace(&mut self.settings, r.settings);
+        let new = &self.settings;
+        if old.params != new.params {
+            self.sim.set_params(new.params);
+        }
+        if old.rate_hz != new.rate_hz {
+            self.sim.set_dt(new.dt());
+        }
+        if old.rate_hz != new.rate_hz || old.rms_window_s != new.rms_window_s {
+            self.window.resize(window_len(new));
+        }
+        if let Some(mut road) = r.road {
+            use crate::road::Road;
+            road.prepare(self.sim.time());
+            self.sim.road = road;
+            self.topic_road_fresh = new.road.source == RoadSource::Topic;
+        }
+    }
+
+    fn take_inputs(&mut self) {
+        while let Some(m) = self.io.take_road() {
+            if self.settings.road.source != RoadSource::Topic {
+                self.counters.road_ignored_not_topic += 1;
+                continue;
+            }
+            if !(m.front.is_finite() && (!m.has_rear || m.rear.is_finite())) {
+                self.counters.road_rejected_nonfinite += 1;
+                continue;
+            }
+            let t = self.sim_time_of(&m.header.stamp);
+            if self.topic_road_fresh {
+                // The first sample decides whether the rear is given or the delayed front.
+                self.topic_road_fresh = false;
+                let delay = crate::road::wheelbase_delay(self.settings.params.vehicle.wheelbase(), self.settings.speed);
+                self.sim.road = AnyRoad::Profile(ProfileRoad::streaming(delay, m.has_rear));
+            }
+            let ok = match &mut self.sim.road {
+                AnyRoad::Profile(p) => p.push(t, m.front, m.has_rear.then_some(m.rear)),
+                _ => false,
+            };
+            if !ok {
+                self.counters.road_rejected_out_of_order += 1;
+            }
+        }
+        while let Some(a) = self.io.take_actuator() {
+            if !(a.front.is_finite() && a.rear.is_finite()) {
+                self.counters.actuator_rejected_nonfinite += 1;
+                continue;
+            }
+            self.actuator = [a.front, a.rear];
+            self.actuator_time = Some(self.sim.time());
+        }
+        let timeout = self.settings.actuator_timeout_s;
+        let expired = match self.actuator_time {
+            None => true,
+            Some(t0) => timeout > 0.0 && self.sim.time() - t0 > timeout,
+        };
+        self.sim.set_actuator(if expired { [0.0; 2] } else { self.actuator });
+    }
+
+    /// One integration step, and the messages due at its time.
+    fn step_once(&mut self) -> bool {
+        match self.sim.step() {
+            Ok(s) => {
+                self.window.push(&s.indicators);
+                let idx = (s.t * self.settings.publish_rate_hz + 1e-6).floor() as u64;
+                if self.last_publish_index != Some(idx) {
+                    self.last_publish_index = Some(idx);
+                    self.publish(&s);
+                }
+                true
+            }
+            Err(e) => {
+                self.counters.integration_faults += 1;
+                let msg = format!("integration failed at t = {:.6} s: {e}", self.sim.time());
+                if self.counters.last_fault != msg {
+                    self.say(Level::Error, msg.clone());
+                }
+                self.counters.last_fault = msg;
+                false
+            }
+        }
+    }
+
+    fn publish(&mut self, s: &Sample) {
+        let header = Header { stamp: self.stamp(s.t), frame_id: self.frame_id.clone() };
+        let absorber = self.settings.params.kind.name().to_string();
+        let i = &s.indicators;
+        let r = self.window.rms();
+        let m = Metrics {
+            header: header.clone(),
+            absorber: absorber.clone(),
+            body_vertical_accel: i.bva,
+            body_pitch_accel: i.bpa,
+            front_suspension_deflection: i.sdf,
+            rear_suspension_deflection: i.sdr,
+            front_dynamic_tire_load: i.dtlf,
+            rear_dynamic_tire_load: i.dtlr,
+            body_vertical_accel_rms: r.bva,
+            body_pitch_accel_rms: r.bpa,
+            front_suspension_deflection_rms: r.sdf,
+            rear_suspension_deflection_rms: r.sdr,
+            front_dynamic_tire_load_rms: r.dtlf,
+            rear_dynamic_tire_load_rms: r.dtlr,
+            rms_window: self.window.len() as f64 * self.sim.dt(),
+        };
+        let x = &s.state;
+        let st = State {
+            header,
+            absorber,
+            body_z: x[Ix::ZS],
+            body_pitch: x[Ix::PHI],
+            front_wheel_z: x[Ix::ZUF],
+            rear_wheel_z: x[Ix::ZUR],
+            front_node_z: x[Ix::ZBF],
+            rear_node_z: x[Ix::ZBR],
+            body_vz: x[Ix::VZS],
+            body_pitch_rate: x[Ix::VPHI],
+            front_wheel_vz: x[Ix::VUF],
+            rear_wheel_vz: x[Ix::VUR],
+            front_node_vz: x[Ix::VBF],
+            rear_node_vz: x[Ix::VBR],
+            front_road_z: s.inputs.road[0],
+            rear_road_z: s.inputs.road[1],
+            front_actuator_force: s.inputs.actuator[0],
+            rear_actuator_force: s.inputs.actuator[1],
+            substeps: s.substeps,
+        };
+        let stamp = st.header.stamp.clone();
+        let mut errs = 0;
+        errs += self.io.publish_metrics(&m).is_err() as u64;
+        errs += self.io.publish_state(&st).is_err() as u64;
+        if self.settings.sim_time {
+            errs += self.io.publish_clock(stamp).is_err() as u64;
+        }
+        self.counters.publish_errors += errs;
+    }
+
+    fn segment(&self, now_ns: u64) -> Segment {
+        let s = &self.settings;
+        let rtf = if s.sim_time { s.real_time_factor } else { 1.0 };
+        let pacer = (rtf > 0.0).then(|| Pacer::new(s.dt() / rtf, now_ns));
+        Segment { pacer, steps0: self.sim.steps(), sim_t0: self.sim.time(), wall0_ns: now_ns, rtf }
+    }
+
+    /// Run until `stop` is set or `stop_after_s` of simulated time have passed.
+    pub fn run(&mut self, retunes: &Receiver<Retune>, stop: &AtomicBool) -> Summary {
+        tight_timer_slack();
+        let start_ns = monotonic_ns();
+        if !self.settings.sim_time {
+            self.time_base_ns = wall_ns();
+        }
+        let mut seg = self.segment(start_ns);
+        let mut hist = Histogram::default();
+        let mut diag_window = Window::default();
+        let mut last_wake: Option<u64> = None;
+        let mut next_diag = start_ns + 1_000_000_000;
+        let mut next_status = start_ns + secs_ns(self.settings.status_period_s);
+        let (mut diag_overruns0, mut diag_rejected0) = (0, 0);
+        let (mut rtf_sim0, mut rtf_wall0) = (self.sim.time(), start_ns);
+        let mut measured_rtf = 0.0;
+        let mut last_drift = None;
+        self.publish_diagnostics_now(&mut diag_window, 0, 0, None, 0.0);
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                break;
+            }
+            let stop_after = self.settings.stop_after_s;
+            if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+                break;
+            }
+            let now = match &mut seg.pacer {
+                Some(p) => {
+                    let tick = p.wait();
+                    hist.push(tick.lateness_ns);
+                    diag_window.push(tick.lateness_ns, last_wake.map(|w| tick.now_ns - w));
+                    last_wake = Some(tick.now_ns);
+                    self.counters.ticks += 1;
+                    self.counters.overruns += tick.missed;
+                    let mut changed = false;
+                    while let Ok(r) = retunes.try_recv() {
+                        let (rate, rtf) = (self.settings.rate_hz, self.settings.real_time_factor);
+                        self.apply(r);
+                        changed |= rate != self.settings.rate_hz || rtf != self.settings.real_time_factor;
+                    }
+                    self.take_inputs();
+                    let target = seg.steps0 + tick.index;
+                    while self.sim.steps() < target {
+                        if !self.step_once() {
+                            break;
+                        }
+                        if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+                            break;
+                        }
+                    }
+                    let now = monotonic_ns();
+                    let drift = (self.sim.time() - seg.sim_t0) - (tick.now_ns - seg.wall0_ns) as f64 * 1e-9 * seg.rtf;
+                    last_drift = Some(drift);
+                    if changed {
+                        seg = self.segment(now);
+                        last_wake = None;
+                    }
+                    now
+                }
+                None => {
+                    // As fast as possible: inputs and retunes every 64 steps.
+                    while let Ok(r) = retunes.try_recv() {
+                        let rtf = self.settings.real_time_factor;
+                        self.apply(r);
+                        if rtf != self.settings.real_time_factor {
+                            seg = self.segment(monotonic_ns());
+                        }
+                    }
+                    self.take_inputs();
+                    for _ in 0..64 {
+                        if !self.step_once() {
+                            break;
+                        }
+                        if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+                            break;
+                        }
+                    }
+                    self.counters.ticks += 1;
+                    last_drift = None;
+                    monotonic_ns()
+                }
+            };
+            if now >= next_diag {
+                let wall = (now - rtf_wall0) as f64 * 1e-9;
+                measured_rtf = (self.sim.time() - rtf_sim0) / wall;
+                rtf_sim0 = self.sim.time();
+                rtf_wall0 = now;
+                let c = &self.counters;
+                let rejected = c.road_rejected_nonfinite + c.road_rejected_out_of_order + c.actuator_rejected_nonfinite;
+                let overruns = c.overruns;
+                self.publish_diagnostics_now(&mut diag_window, overruns - diag_overruns0, rejected - diag_rejected0, last_drift, measured_rtf);
+                diag_overruns0 = overruns;
+                diag_rejected0 = rejected;
+                next_diag = now + 1_000_000_000;
+            }
+            if self.settings.status_period_s > 0.0 && now >= next_status {
+                self.say(
+                    Level::Info,
+                    format!(
+                        "t = {:.3} s, real-time factor {:.3}, body accel RMS {:.4} m/s^2 over {:.2} s, overruns {}",
+                        self.sim.time(),
+                        measured_rtf,
+                        self.window.rms().bva,
+                        self.window.len() as f64 * self.sim.dt(),
+                        self.counters.overruns
+                    ),
+                );
+                next_status = now + secs_ns(self.settings.status_period_s);
+            }
+        }
+        let end = monotonic_ns();
+        let c = &self.counters;
+        let wall = (end - start_ns) as f64 * 1e-9;
+        Summary {
+            mode: mode_name(&self.settings),
+            rate_hz: self.settings.rate_hz,
+            steps: self.sim.steps(),
+            sim_time_s: self.sim.time(),
+            wall_time_s: wall,
+            real_time_factor: self.sim.time() / wall,
+            ticks: c.ticks,
+            lateness_p50_s: hist.quantile_s(0.5),
+            lateness_p99_s: hist.quantile_s(0.99),
+            lateness_max_s: hist.max_s(),
+            late_over_1ms_fraction: hist.fraction_above(1e-3),
+            overruns: c.overruns,
+            drift_s: last_drift,
+            integration_faults: c.integration_faults,
+            road_rejected: c.road_rejected_nonfinite + c.road_rejected_out_of_order,
+            publish_errors: c.publish_errors,
+        }
+    }
+
+    fn publish_diagnostics_now(&mut self, w: &mut Window, overruns: u64, rejected: u64, drift: Option<f64>, rtf: f64) {
+        self.counters.sink_dropped = self.io.sink_dropped();
+        let header = Header { stamp: self.stamp(self.sim.time()), frame_id: String::new() };
+        let mode = mode_name(&self.settings);
+        let snap = Snapshot {
+            hardware_id: "half_car_plant",
+            name: &format!("{}: plant loop", self.name),
+            mode: &mode,
+            sim_time: self.sim.time(),
+            rate_hz: self.settings.rate_hz,
+            drift_s: drift,
+            real_time_factor: rtf,
+            counters: &self.counters,
+        };
+        let d = diagnostics::report(header, &snap, w, overruns, rejected);
+        if self.io.publish_diagnostics(&d).is_err() {
+            self.counters.publish_errors += 1;
+        }
+    }
+}
+
+fn secs_ns(s: f64) -> u64 {
+    (s.max(0.0) * 1e9) as u64
+}
+
+fn window_len(s: &PlantSettings) -> usize {
+    (s.rms_window_s * s.rate_hz).round().max(1.0) as usize
+}
+
+fn mode_name(s: &PlantSettings) -> String {
+    match (s.sim_time, s.real_time_factor) {
+        (false, _) => "wall clock".into(),
+        (true, r) if r == 0.0 => "sim time, as fast as possible".into(),
+        (true, r) => format!("sim time x{r}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::run_rms;
+    use std::sync::mpsc::channel;
+
+    #[derive(Default)]
+    struct FakeIo {
+        metrics: Vec<Metrics>,
+        states: Vec<State>,
+        clocks: Vec<Time>,
+        road: Vec<RoadProfile>,
+        actuator: Vec<ActuatorForce>,
+    }
+
+    impl PlantIo for FakeIo {
+        fn publish_metrics(&mut self, m: &Metrics) -> Result<(), String> {
+            self.metrics.push(m.clone());
+            Ok(())
+        }
+        fn publish_state(&mut self, s: &State) -> Result<(), String> {
+            self.states.push(s.clone());
+            Ok(())
+        }
+        fn publish_clock(&mut self, t: Time) -> Result<(), String> {
+            self.clocks.push(t);
+            Ok(())
+        }
+        fn publish_diagnostics(&mut self, _: &DiagnosticArray) -> Result<(), String> {
+            Ok(())
+        }
+        fn take_road(&mut self) -> Option<RoadProfile> {
+            self.road.pop()
+        }
+        fn take_actuator(&mut self) -> Option<ActuatorForce> {
+            self.actuator.pop()
+        }
+    }
+
+    fn fast(stop_after: f64) -> PlantSettings {
+        PlantSettings { sim_time: true, real_time_factor: 0.0, stop_after_s: stop_after, status_period_s: 0.0, ..Default::default() }
+    }
+
+    #[test]
+    fn sim_time_run_equals_the_batch_run_sample_for_sample() {
+        // Independent truth: the batch tools' run_rms on RunSpec::build of the same settings.
+        let s = fast(20.0);
+        let mut reference = s.run_spec(None).unwrap().build();
+        let want = run_rms(&mut reference, 20.0, 0.0).unwrap();
+        let (log, _rx) = channel();
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), FakeIo::default(), "t", log);
+        let (_tx, rx) = channel();
+        let sum = lp.run(&rx, &AtomicBool::new(false));
+        assert_eq!(sum.steps, 20_000);
+        assert_eq!(lp.simulation().state(), reference.state());
+        // 100 Hz of 20 s, stamped in sim time, /clock with each.
+        assert_eq!(lp.io.metrics.len(), 2000);
+        assert_eq!(lp.io.clocks.len(), 2000);
+        assert_eq!(crate::interface::seconds(&lp.io.metrics[1999].header.stamp), 20.0);
+        let last = lp.io.metrics.last().unwrap();
+        // The 5 s window RMS is bounded by the whole-run RMS scale (same signal).
+        assert!(last.body_vertical_accel_rms > 0.2 * want.rms.bva && last.body_vertical_accel_rms < 5.0 * want.rms.bva);
+        assert!((last.rms_window - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_road_samples_are_refused_and_counted() {
+        let mut s = fast(0.01);
+        s.road.source = RoadSource::Topic;
+        let (log, _rx) = channel();
+        let mut io = FakeIo::default();
+        let mk = |t: f64, z: f64| RoadProfile { header: Header { stamp: crate::interface::stamp(t), frame_id: String::new() }, front: z, rear: 0.0, has_rear: false };
+        // pop() takes from the back: order of arrival is reversed here.
+        io.road = vec![mk(0.002, 0.05), mk(0.001, f64::NAN), mk(0.003, 0.01), mk(0.0, 0.01)];
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, "t", log);
+        let (_tx, rx) = channel();
+        let sum = lp.run(&rx, &AtomicBool::new(false));
+        assert_eq!(lp.counters.road_rejected_nonfinite, 1);
+        assert_eq!(lp.counters.road_rejected_out_of_order, 1);
+        assert_eq!(sum.road_rejected, 2);
+        // Holds the newest accepted sample (0.01 m at 3 ms) at 10 ms.
+        assert_eq!(lp.io.states.last().unwrap().front_road_z, 0.01);
+    }
+
+    #[test]
+    fn actuator_force_is_applied_then_times_out() {
+        let mut s = fast(0.5);
+        s.road.source = RoadSource::Harmonic;
+        s.road.amplitude = 0.0;
+        s.actuator_timeout_s = 0.1;
+        let (log, _rx) = channel();
+        let mut io = FakeIo::default();
+        io.actuator = vec![ActuatorForce { header: Header::default(), front: 1000.0, rear: 1000.0 }];
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, "t", log);
+        let (_tx, rx) = channel();
+        lp.run(&rx, &AtomicBool::new(false));
+        let st = &lp.io.states;
+        // Taken before the first 64-step batch; applied until 0.1 s, zero after.
+        assert_eq!(st[5].front_actuator_force, 1000.0);
+        assert_eq!(st.last().unwrap().front_actuator_force, 0.0);
+        // Pushing the suspension apart lifts the body on a flat road.
+        assert!(st[10].body_z > 0.0, "{}", st[10].body_z);
+    }
+
+    #[test]
+    fn pacer_deadlines_do_not_drift() {
+        let p = Pacer::new(1.0 / 3000.0, 0);
+        assert_eq!(p.deadline(3_000_000), 1_000_000_000_000);
+        let mut p = Pacer::new(0.001, monotonic_ns());
+        let mut last = 0;
+        for _ in 0..20 {
+            let t = p.wait();
+            assert!(t.index > last);
+            last = t.index;
+        }
+    }
+}
