@@ -12,4 +12,5 @@ exec "${prefix[@]}" unshare --net --mount --pid --fork --mount-proc --kill-child
     ip link set lo multicast on
     ip route add 224.0.0.0/4 dev lo
     mount -t tmpfs tmpfs /dev/shm
+    export HALF_CAR_NETNS=1   # lets the Python tests check they are inside
     exec "$@"' netns "$@"

@@ -246,6 +246,6 @@ mod tests {
         let top = list(&[], 1);
         assert!(top.names.iter().all(|n| !n.contains('.')) && top.names.iter().any(|n| n == "absorber"));
         let front = list(&["front".into()], 0);
-        assert!(front.names.iter().all(|n| n.starts_with("front.")) && front.names.len() == 6, "{:?}", front.names);
+        assert!(front.names.iter().all(|n| n.starts_with("front.")) && front.names.len() == 7, "{:?}", front.names);
     }
 }

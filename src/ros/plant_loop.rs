@@ -198,7 +198,8 @@ pub struct PlantLoop<I: PlantIo> {
     time_base_ns: u64,
     frame_id: String,
     name: String,
-    last_publish_index: Option<u64>,
+    /// Index `floor(t publish_rate_hz)` of the last publication: one message per index change.
+    last_publish_index: u64,
     actuator: [f64; 2],
     actuator_time: Option<f64>,
     topic_road_fresh: bool,
@@ -219,6 +220,7 @@ impl<I: PlantIo> PlantLoop<I> {
     pub fn new(settings: PlantSettings, sim: Simulation<AnyRoad>, io: I, name: &str, log: Sender<LogLine>) -> Self {
         let window = WindowRms::new(window_len(&settings));
         let topic_road_fresh = settings.road.source == RoadSource::Topic;
+        let last_publish_index = publish_index(&settings, sim.time());
         PlantLoop {
             settings,
             sim,
@@ -227,7 +229,7 @@ impl<I: PlantIo> PlantLoop<I> {
             time_base_ns: 0,
             frame_id: "base_link".into(),
             name: name.to_string(),
-            last_publish_index: None,
+            last_publish_index,
             actuator: [0.0; 2],
             actuator_time: None,
             topic_road_fresh,
@@ -263,6 +265,9 @@ impl<I: PlantIo> PlantLoop<I> {
         }
         if old.rate_hz != new.rate_hz {
             self.sim.set_dt(new.dt());
+        }
+        if old.publish_rate_hz != new.publish_rate_hz {
+            self.last_publish_index = publish_index(new, self.sim.time());
         }
         if old.rate_hz != new.rate_hz || old.rms_window_s != new.rms_window_s {
             self.window.resize(window_len(new));
@@ -321,9 +326,9 @@ impl<I: PlantIo> PlantLoop<I> {
         match self.sim.step() {
             Ok(s) => {
                 self.window.push(&s.indicators);
-                let idx = (s.t * self.settings.publish_rate_hz + 1e-6).floor() as u64;
-                if self.last_publish_index != Some(idx) {
-                    self.last_publish_index = Some(idx);
+                let idx = publish_index(&self.settings, s.t);
+                if idx != self.last_publish_index {
+                    self.last_publish_index = idx;
                     self.publish(&s);
                 }
                 true
@@ -553,6 +558,11 @@ impl<I: PlantIo> PlantLoop<I> {
             self.counters.publish_errors += 1;
         }
     }
+}
+
+/// Publication slot of time `t`; the tolerance keeps `k/publish_rate_hz` in slot k despite rounding.
+fn publish_index(s: &PlantSettings, t: f64) -> u64 {
+    (t * s.publish_rate_hz + 1e-6).floor() as u64
 }
 
 fn secs_ns(s: f64) -> u64 {

@@ -1,0 +1,49 @@
+# Every parameter of half_car_node at its embedded default (the node runs the same without
+# this file). Load with: half_car_node --ros-args --params-file params/default.yaml
+# or offline:           half_car simulate --params params/default.yaml
+# Names, units and ranges: docs/ros_node.md (checked against config::PARAMS by a test).
+/**:
+  ros__parameters:
+    absorber: ides            # original | ines | ides
+    front:
+      b: 200.0                # absorber inertance [kg]
+      kb: 1000.0              # IDES linear absorber spring [N/m]
+      cb: 1000000.0           # IDES D^2-modulated damper [N s/m^3]
+      k: 18000.0              # suspension stiffness [N/m] (read-only at run time)
+      c: 1000.0               # suspension damping [N s/m] (read-only)
+      kt: 200000.0            # tire stiffness [N/m] (read-only)
+      mu: 40.0                # unsprung mass [kg] (read-only)
+    rear:
+      b: 200.0
+      kb: 1000.0
+      cb: 1000000.0
+      k: 22000.0
+      c: 1000.0
+      kt: 200000.0
+      mu: 45.0
+    vehicle:                  # all read-only at run time
+      ms: 690.0               # sprung mass [kg]
+      i_phi: 1222.0           # pitch inertia [kg m^2]
+      lf: 1.3                 # CoM to front axle [m]
+      lr: 1.5                 # CoM to rear axle [m]
+      g: 9.81                 # [m/s^2]
+    speed: 15.0               # [m/s]
+    road:
+      source: iso8608         # iso8608 | harmonic | topic | file
+      gq_n0: 6.4e-05          # ISO 8608 Gq(n0) [m^3] (the study's road)
+      n_min: 0.011            # [1/m]
+      seed: 1
+      amplitude: 0.04         # harmonic road [m]
+      frequency: 1.5          # harmonic road [Hz]
+      file: ''                # CSV (t, zf[, zr]) for road.source file
+    rate_hz: 1000.0           # integration rate [Hz]
+    publish_rate_hz: 100.0    # metrics/state rate [Hz]
+    rms_window_s: 5.0         # sliding RMS window [s]
+    sim_time: false           # true: sim time, publish /clock (read-only)
+    real_time_factor: 1.0     # sim time pacing; 0 = as fast as possible
+    stop_after_s: 0.0         # 0 = run until stopped (read-only)
+    actuator_timeout_s: 0.1   # [s]; 0 = hold the last command
+    status_period_s: 5.0      # one-line status on stderr and /rosout [s]; 0 = off
+    record:
+      enabled: true           # read-only
+      path: ''                # read-only

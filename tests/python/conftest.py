@@ -1,0 +1,152 @@
+"""Fixtures for the node tests: rclpy (PyPI wheels) and the half_car_node binary.
+
+Every test here speaks DDS, so tests/run.sh runs pytest inside tests/netns.sh (a private
+network namespace with only loopback): nothing leaves the host, nothing reaches a live graph.
+"""
+
+import math
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+NODE_BIN = ROOT / "target" / "release" / "half_car_node"
+
+if not os.path.exists("/proc/self/ns/net") or os.environ.get("HALF_CAR_NETNS") != "1":
+    # Guard: refuse to open DDS sockets outside the private namespace.
+    pytest.exit("run the node tests through tests/run.sh (inside tests/netns.sh)", returncode=3)
+
+import rclpy  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def ros():
+    rclpy.init()
+    node = rclpy.create_node("half_car_test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def spin_for(node, seconds, until=None):
+    """Spin `node` for `seconds` of wall time, or until `until()` is true; returns until()'s last value."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+        if until is not None and until():
+            return True
+    return until() if until is not None else None
+
+
+def node_names(probe):
+    return {(ns.rstrip("/") + "/" + n) if ns != "/" else "/" + n for n, ns in probe.get_node_names_and_namespaces()}
+
+
+class NodeProcess:
+    def __init__(self, proc, fqn, log_path):
+        self.proc = proc
+        self.fqn = fqn
+        self.log_path = log_path
+
+    def log(self):
+        return Path(self.log_path).read_text(errors="replace")
+
+    def terminate(self, timeout=10.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            raise
+
+
+@pytest.fixture
+def start_node(ros, tmp_path):
+    """start_node(*ros_args, fqn='/half_car') starts the node binary and waits until it is on the graph."""
+    started = []
+
+    def start(*ros_args, fqn="/half_car", wait=True):
+        assert NODE_BIN.exists(), f"{NODE_BIN} missing: cargo build --release --bins"
+        log_path = tmp_path / f"node{len(started)}.log"
+        log = open(log_path, "w")
+        proc = subprocess.Popen([str(NODE_BIN), "--ros-args", "-p", "status_period_s:=1.0", *ros_args],
+                                stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
+        n = NodeProcess(proc, fqn, log_path)
+        started.append(n)
+        if wait:
+            ok = spin_for(ros, 15.0, lambda: fqn in node_names(ros) or proc.poll() is not None)
+            assert proc.poll() is None, f"node exited early:\n{n.log()}"
+            assert ok, f"{fqn} did not appear on the graph:\n{n.log()}"
+        return n
+
+    yield start
+    for n in started:
+        if n.proc.poll() is None:
+            n.terminate()
+
+
+def reliable(depth=10):
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=depth)
+
+
+class Collector:
+    """Subscribe to a topic and keep every message with its receive time."""
+
+    def __init__(self, node, msg_type, topic, depth=100):
+        self.msgs = []
+        self.times = []
+        self.sub = node.create_subscription(msg_type, topic, self._cb, reliable(depth))
+        self.node = node
+
+    def _cb(self, m):
+        self.msgs.append(m)
+        self.times.append(time.monotonic())
+
+    def wait(self, n=1, timeout=10.0):
+        return spin_for(self.node, timeout, lambda: len(self.msgs) >= n)
+
+    def close(self):
+        self.node.destroy_subscription(self.sub)
+
+
+@pytest.fixture
+def collect(ros):
+    made = []
+
+    def make(msg_type, topic, depth=100):
+        c = Collector(ros, msg_type, topic, depth)
+        made.append(c)
+        return c
+
+    yield make
+    for c in made:
+        c.close()
+
+
+def stamp_s(stamp):
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def call(probe, srv_type, name, request, timeout=10.0):
+    """Call a service synchronously from the probe node."""
+    client = probe.create_client(srv_type, name)
+    try:
+        assert client.wait_for_service(timeout_sec=timeout), f"service {name} not available"
+        fut = client.call_async(request)
+        rclpy.spin_until_future_complete(probe, fut, timeout_sec=timeout)
+        assert fut.done(), f"no answer from {name}"
+        return fut.result()
+    finally:
+        probe.destroy_client(client)
+
+
+def finite(x):
+    return isinstance(x, float) and math.isfinite(x)

@@ -1,0 +1,85 @@
+"""Inputs: a road published on the topic drives the plant; actuator force moves the body and
+times out; bad road samples are refused and counted."""
+
+import math
+import time
+
+from conftest import spin_for
+from half_car_msgs.msg import State, RoadProfile, ActuatorForce, Metrics
+from diagnostic_msgs.msg import DiagnosticArray
+from test_node_params import get
+from conftest import reliable
+
+
+def now_stamp(ros):
+    return ros.get_clock().now().to_msg()
+
+
+def test_road_on_topic_drives_the_plant(ros, start_node, collect):
+    start_node("-p", "road.source:=topic")
+    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
+    s = collect(State, "/half_car/state", depth=1000)
+    d = collect(DiagnosticArray, "/diagnostics")
+    try:
+        assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
+        # A 5 cm step under both wheels (rear given). Static truth: the whole car rises 5 cm
+        # (all springs back at their static length).
+        end = time.monotonic() + 4.0
+        while time.monotonic() < end:
+            pub.publish(RoadProfile(header=_hdr(ros), front=0.05, rear=0.05, has_rear=True))
+            spin_for(ros, 0.02)
+        last = s.msgs[-1]
+        assert last.front_road_z == 0.05 and last.rear_road_z == 0.05
+        assert abs(last.body_z - 0.05) < 2e-3 and abs(last.front_wheel_z - 0.05) < 2e-3, (last.body_z, last.front_wheel_z)
+        # Bad samples: NaN and a stamp before the newest sample are refused and counted.
+        pub.publish(RoadProfile(header=_hdr(ros), front=math.nan, rear=0.0, has_rear=True))
+        old = _hdr(ros)
+        old.stamp.sec -= 10
+        pub.publish(RoadProfile(header=old, front=0.07, rear=0.07, has_rear=True))
+
+        def counted():
+            if not d.msgs:
+                return False
+            kv = {v.key: v.value for v in d.msgs[-1].status[0].values}
+            return kv.get("road_rejected_nonfinite") == "1" and kv.get("road_rejected_out_of_order") == "1"
+
+        assert spin_for(ros, 5.0, counted), [(v.key, v.value) for v in d.msgs[-1].status[0].values]
+        assert s.msgs[-1].front_road_z == 0.05
+    finally:
+        ros.destroy_publisher(pub)
+
+
+def _hdr(ros):
+    from std_msgs.msg import Header
+    return Header(stamp=now_stamp(ros), frame_id="road")
+
+
+def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
+    # Flat road, original suspension: a constant force F between body and wheel at both axles.
+    # Static truth: forces and moments on the body balance only if each suspension spring
+    # carries F, so the deflection is F/k per axle and the wheels stay put.
+    start_node("--params-file", "params/original.yaml", "-p", "road.source:=harmonic", "-p", "road.amplitude:=0.0",
+               "-p", "actuator_timeout_s:=0.2")
+    k = get(ros, "front.k", "rear.k")
+    pub = ros.create_publisher(ActuatorForce, "/half_car/actuator_force", reliable())
+    s = collect(State, "/half_car/state", depth=1000)
+    m = collect(Metrics, "/half_car/metrics", depth=1000)
+    try:
+        assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
+        f = 900.0
+        end = time.monotonic() + 4.0
+        while time.monotonic() < end:
+            pub.publish(ActuatorForce(header=_hdr(ros), front=f, rear=f))
+            spin_for(ros, 0.02)
+        last = s.msgs[-1]
+        assert last.front_actuator_force == f and last.rear_actuator_force == f
+        mm = m.msgs[-1]
+        for axle, defl in (("front", mm.front_suspension_deflection), ("rear", mm.rear_suspension_deflection)):
+            want = f / k[f"{axle}.k"]
+            assert abs(defl - want) < 0.02 * want, (axle, defl, want)
+        assert last.body_z > 0.0 and abs(last.front_wheel_z) < 1e-3
+        # No more commands: zero after actuator_timeout_s, and the body settles back.
+        n = len(s.msgs)
+        assert spin_for(ros, 3.0, lambda: len(s.msgs) > n and s.msgs[-1].front_actuator_force == 0.0)
+    finally:
+        ros.destroy_publisher(pub)

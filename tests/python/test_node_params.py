@@ -1,0 +1,124 @@
+"""Parameters as `ros2 param` sees them: list, describe with ranges, get, set (atomic and not),
+refusals with the reason and no change, /parameter_events."""
+
+import math
+
+from conftest import call, spin_for
+from half_car_msgs.msg import Metrics
+from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType, ParameterEvent
+from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes, ListParameters,
+                                SetParameters, SetParametersAtomically)
+
+N = "/half_car"
+SOME_NAMES = ["absorber", "front.b", "front.kb", "front.cb", "rear.b", "rear.kb", "rear.cb", "speed", "road.source",
+              "road.gq_n0", "road.seed", "road.amplitude", "road.frequency", "road.file", "rms_window_s", "rate_hz",
+              "publish_rate_hz", "vehicle.ms", "front.k", "record.enabled", "record.path", "sim_time", "real_time_factor"]
+
+
+def dbl(name, x):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=x))
+
+
+def intp(name, x):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=x))
+
+
+def strp(name, x):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=x))
+
+
+def get(ros, *names):
+    r = call(ros, GetParameters, f"{N}/get_parameters", GetParameters.Request(names=list(names)))
+    out = {}
+    for n, v in zip(names, r.values):
+        out[n] = {1: v.bool_value, 2: v.integer_value, 3: v.double_value, 4: v.string_value}.get(v.type)
+    return out
+
+
+def set_each(ros, *params):
+    return call(ros, SetParameters, f"{N}/set_parameters", SetParameters.Request(parameters=list(params))).results
+
+
+def set_atomic(ros, *params):
+    return call(ros, SetParametersAtomically, f"{N}/set_parameters_atomically",
+                SetParametersAtomically.Request(parameters=list(params))).result
+
+
+def test_list_describe_and_types(ros, start_node):
+    start_node()
+    names = call(ros, ListParameters, f"{N}/list_parameters", ListParameters.Request()).result.names
+    for n in SOME_NAMES:
+        assert n in names, n
+    d = call(ros, DescribeParameters, f"{N}/describe_parameters", DescribeParameters.Request(names=["front.b", "absorber", "vehicle.ms", "road.seed"])).descriptors
+    b, absorber, ms, seed = d
+    assert b.type == ParameterType.PARAMETER_DOUBLE and "inertance" in b.description
+    assert len(b.floating_point_range) == 1
+    r = b.floating_point_range[0]
+    assert 0.0 <= r.from_value < 200.0 < r.to_value, r  # the default 200 kg lies inside
+    assert "Range" in b.description and not b.read_only
+    assert "ides" in absorber.additional_constraints and absorber.type == ParameterType.PARAMETER_STRING
+    assert ms.read_only
+    assert seed.type == ParameterType.PARAMETER_INTEGER and len(seed.integer_range) == 1
+    types = call(ros, GetParameterTypes, f"{N}/get_parameter_types", GetParameterTypes.Request(names=["front.b", "road.seed", "nope"])).types
+    assert list(types) == [ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER, ParameterType.PARAMETER_NOT_SET]
+
+
+def test_bad_sets_are_refused_with_reason_and_change_nothing(ros, start_node):
+    start_node()
+    before = get(ros, "front.b", "vehicle.ms", "absorber", "speed")
+    cases = [
+        (dbl("front.b", -1.0), "front.b"),
+        (dbl("front.b", math.nan), "finite"),
+        (intp("front.b", 150), "double"),
+        (strp("front.b", "heavy"), "double"),
+        (dbl("no.such.param", 1.0), "unknown parameter 'no.such.param'"),
+        (dbl("vehicle.ms", 700.0), "read-only"),
+        (strp("absorber", "magic"), "magic"),
+    ]
+    for p, needle in cases:
+        (r,) = set_each(ros, p)
+        assert not r.successful and needle in r.reason, (p.name, r.reason)
+        ra = set_atomic(ros, p)
+        assert not ra.successful and needle in ra.reason, (p.name, ra.reason)
+    # Atomic: one bad value refuses the whole batch.
+    ra = set_atomic(ros, dbl("speed", 20.0), dbl("front.b", -5.0))
+    assert not ra.successful and "front.b" in ra.reason
+    assert get(ros, "front.b", "vehicle.ms", "absorber", "speed") == before
+
+
+def test_good_sets_apply_and_are_announced(ros, start_node, collect):
+    start_node()
+    ev = collect(ParameterEvent, "/parameter_events", depth=100)
+    spin_for(ros, 0.5)
+    (r,) = set_each(ros, dbl("front.b", 150.0))
+    assert r.successful, r.reason
+    assert get(ros, "front.b")["front.b"] == 150.0
+    # Switching the absorber alone resets kb/cb to the new kind's defaults: announced too.
+    ra = set_atomic(ros, strp("absorber", "ines"))
+    assert ra.successful, ra.reason
+    spin_for(ros, 3.0, lambda: any(any(p.name == "rear.cb" for p in e.changed_parameters) for e in ev.msgs))
+    changed = {p.name for e in ev.msgs if e.node == N for p in e.changed_parameters}
+    assert {"front.b", "absorber", "front.kb", "front.cb", "rear.kb", "rear.cb"} <= changed, changed
+    m = collect(Metrics, "/half_car/metrics")
+    assert m.wait(5, 5.0) and m.msgs[-1].absorber == "ines"
+
+
+def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, collect):
+    # The original suspension is linear: doubling the harmonic road amplitude doubles the
+    # steady-state body acceleration (independent truth: linearity). Sim time at 10x, 1 s window.
+    start_node("--params-file", "params/original.yaml", "-p", "road.source:=harmonic", "-p", "road.amplitude:=0.01",
+               "-p", "road.frequency:=1.5", "-p", "rms_window_s:=2.0", "-p", "sim_time:=true", "-p", "real_time_factor:=10.0")
+    m = collect(Metrics, "/half_car/metrics", depth=1000)
+
+    def rms_at_sim(t_min):
+        assert spin_for(ros, 20.0, lambda: m.msgs and m.msgs[-1].header.stamp.sec >= t_min), "sim time did not advance"
+        return m.msgs[-1].body_vertical_accel_rms
+
+    a1 = rms_at_sim(10)
+    assert a1 > 0.0
+    t_set = m.msgs[-1].header.stamp.sec
+    (r,) = set_each(ros, dbl("road.amplitude", 0.02))
+    assert r.successful, r.reason
+    # The state is not reset: the next message continues the same time line.
+    a2 = rms_at_sim(t_set + 12)
+    assert abs(a2 / a1 - 2.0) < 0.05, (a1, a2)
