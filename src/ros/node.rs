@@ -325,24 +325,10 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     let names = TopicNames::resolve(args);
     let fqn = args.fully_qualified_name();
 
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop)).context("cannot install signal handlers")?;
-    }
+    let stop = stop_on_signals()?;
 
-    let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))
-        .map_err(|e| anyhow!("cannot create the DDS participant: {e:?}"))?;
-    let mut node = context
-        .new_node(
-            NodeName::new(&args.namespace, &args.node_name).map_err(|e| anyhow!("node name {fqn}: {e:?}"))?,
-            NodeOptions::new().enable_rosout(true).start_parameter_services(false),
-        )
-        .map_err(|e| anyhow!("cannot create node {fqn}: {e:?}"))?;
+    let (context, mut node) = create_node(args)?;
 
-    let qos = default_qos();
-    let topic = |node: &Node, n: &str, pkg: &str, ty: &str| {
-        node.create_topic(&name(n)?, MessageTypeName::new(pkg, ty), &qos).map_err(|e| anyhow!("topic {n}: {e:?}"))
-    };
     let t_metrics = topic(&node, &names.metrics, "half_car_msgs", "Metrics")?;
     let t_state = topic(&node, &names.state, "half_car_msgs", "State")?;
     let t_road = topic(&node, &names.road, "half_car_msgs", "RoadProfile")?;
@@ -381,13 +367,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     };
     params.announce(params::all(&settings), Vec::new());
 
-    let spinner = node.spinner().map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
-    let spin_thread = std::thread::Builder::new()
-        .name("spinner".into())
-        .spawn(move || {
-            let _ = futures::executor::block_on(spinner.spin());
-        })
-        .context("cannot start the spinner thread")?;
+    let spin_thread = spawn_spinner(&mut node)?;
     let param_stop = Arc::new(AtomicBool::new(false));
     let param_thread = {
         let s = Arc::clone(&param_stop);
@@ -445,11 +425,57 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     }
     param_stop.store(true, Ordering::Relaxed);
     let _ = param_thread.join();
-    // Leave the graph now: stop discovery, then drop the node and participant (no lease ghost).
-    node.stop_spinner();
-    let _ = spin_thread.join();
     drop(rosout);
+    leave_graph(context, node, spin_thread);
+    Ok(summary)
+}
+
+/// A set flag once SIGINT or SIGTERM arrives.
+pub fn stop_on_signals() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).context("cannot install signal handlers")?;
+    }
+    Ok(stop)
+}
+
+/// The DDS participant on `ROS_DOMAIN_ID` (ros2-client ignores the variable) and the node named
+/// by the command line, with our own parameter services instead of the crate's.
+pub fn create_node(args: &RosArgs) -> Result<(Context, Node)> {
+    let fqn = args.fully_qualified_name();
+    let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))
+        .map_err(|e| anyhow!("cannot create the DDS participant: {e:?}"))?;
+    let node = context
+        .new_node(
+            NodeName::new(&args.namespace, &args.node_name).map_err(|e| anyhow!("node name {fqn}: {e:?}"))?,
+            NodeOptions::new().enable_rosout(true).start_parameter_services(false),
+        )
+        .map_err(|e| anyhow!("cannot create node {fqn}: {e:?}"))?;
+    Ok((context, node))
+}
+
+/// Run the node's discovery spinner on its own thread.
+pub fn spawn_spinner(node: &mut Node) -> Result<std::thread::JoinHandle<()>> {
+    let spinner = node.spinner().map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
+    std::thread::Builder::new()
+        .name("spinner".into())
+        .spawn(move || {
+            let _ = futures::executor::block_on(spinner.spin());
+        })
+        .context("cannot start the spinner thread")
+}
+
+/// Leave the graph now: stop discovery, then drop the node and the participant, which
+/// announces their end (otherwise peers keep a ghost until the ~50 s lease runs out).
+pub fn leave_graph(context: Context, node: Node, spinner: std::thread::JoinHandle<()>) {
+    node.stop_spinner();
+    let _ = spinner.join();
     drop(node);
     drop(context);
-    Ok(summary)
+}
+
+/// Create a topic by its resolved name.
+pub fn topic(node: &Node, full_name: &str, pkg: &str, ty: &str) -> Result<ros2_client::dds::rustdds::Topic> {
+    node.create_topic(&name(full_name)?, MessageTypeName::new(pkg, ty), &default_qos())
+        .map_err(|e| anyhow!("topic {full_name}: {e:?}"))
 }

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Several plants in namespaces /car1 ... /carN (default 3), each on its own road seed, all in one
+# private network namespace (or the host network with HALF_CAR_HOST_NETWORK=1):
+#   launch_scripts/fleet.sh            # /car1/half_car, /car2/half_car, /car3/half_car
+#   N=5 launch_scripts/fleet.sh -p absorber:=ines
+# Extra arguments are --ros-args for every plant.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+build
+export N="${N:-3}"
+in_net '
+  pids=()
+  for i in $(seq 1 "$N"); do
+    target/release/half_car_node --ros-args -r __ns:=/car$i -p road.seed:=$i "$@" &
+    pids+=($!)
+  done
+  trap "kill -TERM ${pids[*]} 2>/dev/null" INT TERM
+  wait'

@@ -1,0 +1,83 @@
+//! `skyhook_controller`: a small example controller for the closed loop. Subscribes the plant's
+//! `state`, publishes `actuator_force` = -c_sky x (absolute vertical velocity of the body corner
+//! above each axle), clamped to +-max_force: the classic sky-hook damper.
+//!
+//! Usage: skyhook_controller [--ros-args -p c_sky:=2000.0 -p max_force:=3000.0
+//!        -r state:=/half_car/state -r actuator_force:=/half_car/actuator_force]
+
+use anyhow::{anyhow, bail, Result};
+use half_car::config::{table, ParamValue, PlantSettings};
+use half_car::interface::{ActuatorForce, Header, State};
+use half_car::physics::{HalfCar, Ix, N_STATES};
+use half_car::ros::{args, node};
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+fn main() {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if let Err(e) = run(&argv) {
+        eprintln!("skyhook_controller: error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(argv: &[String]) -> Result<()> {
+    let a = args::parse(argv, "skyhook_controller").map_err(anyhow::Error::msg)?;
+    let (mut c_sky, mut max_force) = (2000.0, 3000.0);
+    // Vehicle geometry as the plant has it (vehicle.* parameters may be given here too).
+    let mut plant_params: Vec<(String, ParamValue)> = Vec::new();
+    for (n, v) in &a.params {
+        let x = match v {
+            ParamValue::Double(x) => *x,
+            ParamValue::Integer(i) => *i as f64,
+            _ => bail!("parameter '{n}' must be a number"),
+        };
+        match n.as_str() {
+            "c_sky" if x.is_finite() && x >= 0.0 => c_sky = x,
+            "max_force" if x.is_finite() && x > 0.0 => max_force = x,
+            "c_sky" | "max_force" => bail!("{n} = {x} is not allowed: c_sky >= 0, max_force > 0 (finite)"),
+            _ if n.starts_with("vehicle.") => plant_params.push((n.clone(), v.clone())),
+            _ => bail!("unknown parameter '{n}': allowed are c_sky [N s/m], max_force [N], vehicle.lf, vehicle.lr"),
+        }
+    }
+    let settings = table::apply(&PlantSettings::default(), &plant_params, table::Typing::Lenient, false).map_err(|e| anyhow!("{e}"))?;
+    let plant = HalfCar::new(settings.params);
+
+    let stop = node::stop_on_signals()?;
+    let (context, mut ros_node) = node::create_node(&a)?;
+    let state_name = a.resolve("/half_car/state");
+    let force_name = a.resolve("/half_car/actuator_force");
+    let t_state = node::topic(&ros_node, &state_name, "half_car_msgs", "State")?;
+    let t_force = node::topic(&ros_node, &force_name, "half_car_msgs", "ActuatorForce")?;
+    let mut sub = ros_node.create_subscription::<State>(&t_state, None).map_err(|e| anyhow!("{e:?}"))?;
+    let publisher = ros_node.create_publisher::<ActuatorForce>(&t_force, None).map_err(|e| anyhow!("{e:?}"))?;
+    let spinner = node::spawn_spinner(&mut ros_node)?;
+    eprintln!("[INFO] [skyhook_controller]: c_sky {c_sky} N s/m, max {max_force} N: {state_name} -> {force_name}");
+
+    let mut poll = Poll::new()?;
+    poll.registry().register(&mut sub, Token(0), Interest::READABLE)?;
+    let mut events = Events::with_capacity(8);
+    let mut sent = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let _ = poll.poll(&mut events, Some(Duration::from_millis(100)));
+        while let Ok(Some((s, _))) = sub.take() {
+            let mut x = [0.0; N_STATES];
+            x[Ix::ZS] = s.body_z;
+            x[Ix::PHI] = s.body_pitch;
+            x[Ix::VZS] = s.body_vz;
+            x[Ix::VPHI] = s.body_pitch_rate;
+            // Corner kinematics from the model (one copy of the geometry).
+            let force = |i: usize| (-c_sky * plant.corner(&x, i).1).clamp(-max_force, max_force);
+            let cmd = ActuatorForce { header: Header { stamp: s.header.stamp.clone(), frame_id: s.header.frame_id.clone() }, front: force(0), rear: force(1) };
+            if publisher.publish(cmd).is_ok() {
+                sent += 1;
+            }
+        }
+    }
+    eprintln!("[INFO] [skyhook_controller]: stopping after {sent} commands");
+    drop(publisher);
+    drop(sub);
+    node::leave_graph(context, ros_node, spinner);
+    Ok(())
+}
