@@ -1,0 +1,208 @@
+"""Benchmark of half_car_node (run it through launch_scripts/bench_node.sh, inside the netns).
+
+Prints, all measured in the same run:
+  1. loop timing at 1 kHz over BENCH_SECONDS (default 60) next to the bare pacer loop
+     (bench_sleep_floor) running at the same time: lateness p50/p99, >1 ms fraction,
+     overruns, drift, CPU % of one core (rusage of the node process);
+  2. latency: road sample published -> first state carrying it (publish_rate_hz = rate_hz),
+     against the round trip of an rclpy echo node (separate process), p50/p99;
+  3. sim time with real_time_factor 0: simulated seconds per wall second;
+  4. time from SIGTERM until the node is gone from the graph.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = ROOT / "target" / "release"
+
+
+def echo_main():
+    import rclpy
+    from half_car_msgs.msg import RoadProfile
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+    rclpy.init()
+    n = rclpy.create_node("bench_echo")
+    q = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+    pub = n.create_publisher(RoadProfile, "/bench/echo_out", q)
+    n.create_subscription(RoadProfile, "/bench/echo_in", pub.publish, q)
+    rclpy.spin(n)  # ended by the bench with SIGKILL (a helper: no clean-up needed)
+
+
+def pct(xs, q):
+    xs = sorted(xs)
+    if not xs:
+        return float("nan")
+    return xs[min(len(xs) - 1, max(0, int(q * len(xs) + 0.999999) - 1))]
+
+
+def summary_of(stderr_text):
+    for line in stderr_text.splitlines():
+        if line.startswith("half_car_node summary: "):
+            return json.loads(line.split(": ", 1)[1])
+    raise RuntimeError("no summary from the node:\n" + stderr_text[-2000:])
+
+
+def run_node(args, log):
+    return subprocess.Popen([str(BIN / "half_car_node"), "--ros-args", "-p", "status_period_s:=0.0", *args],
+                            stdout=subprocess.DEVNULL, stderr=open(log, "w"))
+
+
+def main():
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+    from half_car_msgs.msg import Metrics, State, RoadProfile
+    from std_msgs.msg import Header
+
+    secs = float(os.environ.get("BENCH_SECONDS", "60"))
+    lat_secs = float(os.environ.get("BENCH_LATENCY_SECONDS", "20"))
+    tmp = Path(os.environ.get("TMPDIR", "/tmp"))
+    rclpy.init()
+    probe = rclpy.create_node("bench_probe")
+    q = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10)
+
+    def spin(seconds, until=None):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(probe, timeout_sec=0.005)
+            if until and until():
+                return True
+        return False
+
+    def on_graph(fqn):
+        return any((ns.rstrip("/") + "/" + n) == fqn for n, ns in probe.get_node_names_and_namespaces())
+
+    out = {}
+    # 1. Loop timing: node and floor side by side.
+    print(f"== 1. loop timing, 1 kHz, {secs:.0f} s: node and bare pacer loop in the same run", flush=True)
+    floor = subprocess.Popen([str(BIN / "bench_sleep_floor"), "1000", str(secs)], stdout=subprocess.PIPE, text=True)
+    node = run_node(["-p", f"stop_after_s:={secs}"], tmp / "bench_timing.log")
+    got = []
+    sub = probe.create_subscription(Metrics, "/half_car/metrics", lambda m: got.append(1), q)
+    cpu = None
+    while cpu is None or floor.poll() is None:
+        spin(0.5)
+        if cpu is None:
+            # Reap the node ourselves to get its rusage (CPU time of all its threads).
+            pid, status, ru = os.wait4(node.pid, os.WNOHANG)
+            if pid:
+                cpu = ru.ru_utime + ru.ru_stime
+                node.returncode = os.waitstatus_to_exitcode(status)
+    probe.destroy_subscription(sub)
+    fl = json.loads(floor.stdout.read())
+    nd = summary_of((tmp / "bench_timing.log").read_text())
+    nd["cpu_percent_of_core"] = 100.0 * cpu / nd["wall_time_s"]
+    nd["metrics_received_by_probe"] = len(got)
+    out["timing"] = {"node": nd, "floor": fl}
+    fmt = lambda x: f"{x * 1e3:8.3f} ms"
+    print(f"{'':24}{'node':>12}{'floor':>12}")
+    for k in ("lateness_p50_s", "lateness_p99_s", "lateness_max_s"):
+        print(f"{k:24}{fmt(nd[k])}{fmt(fl[k])}")
+    print(f"{'late > 1 ms':24}{nd['late_over_1ms_fraction'] * 100:10.3f} %{fl['late_over_1ms_fraction'] * 100:10.3f} %")
+    print(f"{'overruns':24}{nd['overruns']:12d}{fl['overruns']:12d}")
+    print(f"{'drift (sim - wall)':24}{fmt(nd['drift_s'])}{fmt(fl['drift_s'])}")
+    print(f"ratio node/floor: p50 {nd['lateness_p50_s'] / max(fl['lateness_p50_s'], 1e-9):.2f}, "
+          f"p99 {nd['lateness_p99_s'] / max(fl['lateness_p99_s'], 1e-9):.2f}; steps {nd['steps']} in "
+          f"{nd['wall_time_s']:.3f} s wall; node CPU {nd['cpu_percent_of_core']:.2f} % of a core; "
+          f"metrics received {len(got)}", flush=True)
+
+    # 2. Latency: road -> state vs an rclpy echo round trip.
+    print(f"== 2. latency over {lat_secs:.0f} s: road sample -> state (publish_rate_hz = rate_hz = 1000) "
+          "vs rclpy echo round trip", flush=True)
+    echo = subprocess.Popen([sys.executable, __file__, "echo"])
+    node = run_node(["-p", "road.source:=topic", "-p", "publish_rate_hz:=1000.0"], tmp / "bench_latency.log")
+    road_pub = probe.create_publisher(RoadProfile, "/half_car/road", q)
+    echo_pub = probe.create_publisher(RoadProfile, "/bench/echo_in", q)
+    sent_road, sent_echo, lat, rtt = {}, {}, [], []
+
+    def on_state(s):
+        t = sent_road.pop(s.front_road_z, None)
+        if t is not None:
+            lat.append(time.monotonic() - t)
+
+    def on_echo(m):
+        t = sent_echo.pop(m.front, None)
+        if t is not None:
+            rtt.append(time.monotonic() - t)
+
+    subs = [probe.create_subscription(State, "/half_car/state", on_state, q),
+            probe.create_subscription(RoadProfile, "/bench/echo_out", on_echo, q)]
+    ok = spin(20.0, lambda: road_pub.get_subscription_count() > 0 and echo_pub.get_subscription_count() > 0
+              and probe.count_publishers("/half_car/state") > 0 and probe.count_publishers("/bench/echo_out") > 0)
+    assert ok, "latency set-up: node or echo not matched"
+    spin(1.0)
+    k = 0
+    end = time.monotonic() + lat_secs
+    while time.monotonic() < end:
+        k += 1
+        v = 1e-6 * k  # unique value identifies the sample
+        h = Header(stamp=probe.get_clock().now().to_msg(), frame_id="road")
+        sent_road[v] = time.monotonic()
+        road_pub.publish(RoadProfile(header=h, front=v, rear=v, has_rear=True))
+        sent_echo[v] = time.monotonic()
+        echo_pub.publish(RoadProfile(header=h, front=v, rear=v, has_rear=True))
+        spin(0.01)
+    spin(0.5)
+    for s in subs:
+        probe.destroy_subscription(s)
+    node.send_signal(signal.SIGTERM)
+    node.wait()
+    echo.kill()
+    echo.wait()
+    out["latency"] = {"road_to_state": {"n": len(lat), "sent": k, "p50_s": pct(lat, 0.5), "p99_s": pct(lat, 0.99), "max_s": max(lat, default=float("nan"))},
+                      "rclpy_echo_rtt": {"n": len(rtt), "sent": k, "p50_s": pct(rtt, 0.5), "p99_s": pct(rtt, 0.99), "max_s": max(rtt, default=float("nan"))}}
+    for name, xs in (("road -> state", lat), ("rclpy echo RTT", rtt)):
+        print(f"{name:16} n={len(xs):5d}/{k}  p50 {fmt(pct(xs, 0.5))}  p99 {fmt(pct(xs, 0.99))}  max {fmt(max(xs, default=float('nan')))}")
+    print(f"p99 ratio (road->state)/(echo RTT): {pct(lat, 0.99) / pct(rtt, 0.99):.2f}", flush=True)
+
+    # 3. Sim time as fast as possible.
+    print("== 3. sim time, real_time_factor 0, 600 simulated s", flush=True)
+    for label, with_sub in (("no subscriber", False), ("metrics+state+clock subscribed by rclpy", True)):
+        subs = []
+        if with_sub:
+            from rosgraph_msgs.msg import Clock
+            subs = [probe.create_subscription(Metrics, "/half_car/metrics", lambda m: None, q),
+                    probe.create_subscription(State, "/half_car/state", lambda m: None, q),
+                    probe.create_subscription(Clock, "/clock", lambda m: None, q)]
+        node = run_node(["-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "stop_after_s:=600.0"],
+                        tmp / "bench_fast.log")
+        while node.poll() is None:
+            spin(0.05)
+        for s in subs:
+            probe.destroy_subscription(s)
+        fs = summary_of((tmp / "bench_fast.log").read_text())
+        out.setdefault("sim_time_fast", {})[label] = fs
+        print(f"{label:42}: {fs['sim_time_s']:.1f} s simulated in {fs['wall_time_s']:.3f} s wall = "
+              f"{fs['real_time_factor']:.0f}x real time", flush=True)
+
+    # 4. Leaving the graph.
+    print("== 4. SIGTERM -> gone from the graph (seen by an rclpy probe)", flush=True)
+    times = []
+    for i in range(3):
+        node = run_node([], tmp / "bench_leave.log")
+        assert spin(20.0, lambda: on_graph("/half_car")), "node did not appear"
+        spin(1.0)
+        t0 = time.monotonic()
+        node.send_signal(signal.SIGTERM)
+        gone = spin(30.0, lambda: not on_graph("/half_car"))
+        dt = time.monotonic() - t0
+        node.wait()
+        times.append(dt if gone else float("inf"))
+        print(f"run {i + 1}: exit code {node.returncode}, gone after {dt:.3f} s", flush=True)
+    out["leave_graph_s"] = times
+    print("== JSON")
+    print(json.dumps(out))
+    probe.destroy_node()
+    rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["echo"]:
+        echo_main()
+    else:
+        main()
