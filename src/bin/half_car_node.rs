@@ -9,6 +9,10 @@ fn main() {
         println!("{}", HELP);
         return;
     }
+    if argv.first().map(String::as_str) == Some("--params-table") {
+        print!("{}", half_car::ros::params::markdown_table());
+        return;
+    }
     let result = args::parse(&argv, "half_car").map_err(anyhow::Error::msg).and_then(|a| {
         if let Some(extra) = a.other.first() {
             anyhow::bail!("unexpected argument '{extra}': node options go after --ros-args (see --help)");
@@ -37,4 +41,5 @@ ROS arguments (as rclcpp takes them):
   -r FROM:=TO             remap a topic (e.g. -r ~/road:=/road)
 Environment: ROS_DOMAIN_ID (default 0).
 Topics: ~/metrics, ~/state (published), ~/road, ~/actuator_force (subscribed), /diagnostics, /clock (sim time).
+half_car_node --params-table prints the parameter table (markdown) of docs/ros_node.md.
 On exit a one-line JSON summary of the loop timing is printed to stderr.";

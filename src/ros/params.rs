@@ -182,6 +182,23 @@ pub fn event(node_fqn: &str, stamp: crate::interface::Time, new: Vec<Parameter>,
     }
 }
 
+/// The parameter table of docs/ros_node.md, generated from `config::PARAMS`
+/// (`half_car_node --params-table`; a test checks the doc carries exactly this).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| name | type | default | range / choices | run time | description |\n|---|---|---|---|---|---|\n");
+    let d = PlantSettings::default();
+    for p in PARAMS {
+        let range = match (p.range, p.choices.is_empty()) {
+            (Some(r), _) => r.to_string(),
+            (None, false) => p.choices.join(", "),
+            _ => String::new(),
+        };
+        let rw = if p.read_only { "read-only" } else { "settable" };
+        s.push_str(&format!("| `{}` | {} | {} | {} | {} | {} |\n", p.name, p.ty.name(), (p.get)(&d), range, rw, p.description.replace('|', "/")));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
