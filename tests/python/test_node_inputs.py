@@ -83,3 +83,28 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
         assert spin_for(ros, 3.0, lambda: len(s.msgs) > n and s.msgs[-1].front_actuator_force == 0.0)
     finally:
         ros.destroy_publisher(pub)
+
+
+def test_skyhook_controller_closes_the_loop(ros, start_node, collect):
+    import subprocess
+    import signal as sig
+    from conftest import NODE_BIN
+    start_node("-p", "publish_rate_hz:=200.0")
+    ctrl = subprocess.Popen([str(NODE_BIN.parent / "skyhook_controller"), "--ros-args", "-p", "c_sky:=2000.0",
+                             "-p", "max_force:=500.0"], stderr=subprocess.PIPE, text=True)
+    s = collect(State, "/half_car/state", depth=1000)
+    try:
+        assert spin_for(ros, 15.0, lambda: len(s.msgs) > 50 and s.msgs[-1].front_actuator_force != 0.0), "no force applied"
+        n0 = len(s.msgs)
+        spin_for(ros, 1.0)
+        recent = s.msgs[n0:]
+        forces = [m.front_actuator_force for m in recent] + [m.rear_actuator_force for m in recent]
+        # Bounded by max_force; nonzero; the sky-hook opposes the body's vertical motion: the sum
+        # of both axles' forces is -c_sky (v_front + v_rear) = -c_sky (2 zs' + (lr - lf) phi'), the
+        # pitch term being small (lr - lf = 0.2 m), and it acts one controller round trip late.
+        assert all(abs(f) <= 500.0 for f in forces) and any(f != 0.0 for f in forces)
+        opposed = sum(1 for m in recent if (m.front_actuator_force + m.rear_actuator_force) * m.body_vz <= 0)
+        assert opposed > 0.6 * len(recent), (opposed, len(recent))
+    finally:
+        ctrl.send_signal(sig.SIGTERM)
+        assert ctrl.wait(timeout=10) == 0, ctrl.stderr.read()
