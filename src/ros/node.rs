@@ -198,6 +198,9 @@ impl ParamServer {
 
     /// Validate, build the road if needed, hand the change to the loop and announce it.
     fn commit(&mut self, next: PlantSettings) -> Result<(), String> {
+        if next == self.settings {
+            return Ok(());
+        }
         let road = if plant_loop::road_changed(&self.settings, &next) {
             let profile = load_profile(&next).map_err(|e| e.to_string())?;
             Some(plant_loop::build_road(&next, profile)?)

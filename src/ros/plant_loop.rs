@@ -446,8 +446,16 @@ impl<I: PlantIo> PlantLoop<I> {
                         self.apply(r);
                         changed |= rate != self.settings.rate_hz || rtf != self.settings.real_time_factor;
                     }
+                    // A new step or pace re-bases the deadlines here (this tick is tick 0 of them).
+                    let index = if changed {
+                        seg = self.segment(tick.now_ns);
+                        last_wake = None;
+                        0
+                    } else {
+                        tick.index
+                    };
                     self.take_inputs();
-                    let target = seg.steps0 + tick.index;
+                    let target = seg.steps0 + index;
                     while self.sim.steps() < target {
                         if !self.step_once() {
                             break;
@@ -456,14 +464,9 @@ impl<I: PlantIo> PlantLoop<I> {
                             break;
                         }
                     }
-                    let now = monotonic_ns();
                     let drift = (self.sim.time() - seg.sim_t0) - (tick.now_ns - seg.wall0_ns) as f64 * 1e-9 * seg.rtf;
                     last_drift = Some(drift);
-                    if changed {
-                        seg = self.segment(now);
-                        last_wake = None;
-                    }
-                    now
+                    monotonic_ns()
                 }
                 None => {
                     // As fast as possible: inputs and retunes every 64 steps.
@@ -683,6 +686,25 @@ mod tests {
         assert_eq!(st.last().unwrap().front_actuator_force, 0.0);
         // Pushing the suspension apart lifts the body on a flat road.
         assert!(st[10].body_z > 0.0, "{}", st[10].body_z);
+    }
+
+    #[test]
+    fn rate_change_mid_run_keeps_time_continuous() {
+        // Paced sim time at 50x; the retune (1000 -> 500 Hz) is applied at the first tick.
+        let mut s = fast(0.6);
+        s.real_time_factor = 50.0;
+        let (log, _rx) = channel();
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), FakeIo::default(), "t", log);
+        let (tx, rx) = channel();
+        let mut next = s.clone();
+        next.rate_hz = 500.0;
+        tx.send(Retune { settings: next, road: None }).unwrap();
+        let sum = lp.run(&rx, &AtomicBool::new(false));
+        assert_eq!(sum.rate_hz, 500.0);
+        assert!((sum.sim_time_s - 0.6).abs() < 1e-9, "{}", sum.sim_time_s);
+        let t: Vec<f64> = lp.io.metrics.iter().map(|m| crate::interface::seconds(&m.header.stamp)).collect();
+        assert_eq!(t.len(), 60);
+        assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.01).abs() < 1e-6), "{t:?}");
     }
 
     #[test]
