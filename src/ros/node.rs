@@ -28,7 +28,7 @@ use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::{ParameterEvent, SetParame
 use ros2_interfaces_jazzy_serde::rcl_interfaces::srv::*;
 use ros2_interfaces_jazzy_serde::rosgraph_msgs::msg::Clock;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Sender};
 use std::sync::Arc;
 use std::time::Duration;
@@ -155,15 +155,8 @@ struct ParamServer {
     settings: PlantSettings,
     retunes: Sender<Retune>,
     log: Sender<LogLine>,
-    time_base: TimeBase,
-}
-
-/// How the parameter thread stamps its events (same clock as the loop's messages).
-#[derive(Clone, Copy)]
-enum TimeBase {
-    Wall,
-    /// Sim time: stamps of events are 0 (no shared sim clock on this thread).
-    Sim,
+    /// The loop's ROS time, ns (sim time or wall clock): stamps of the events.
+    now: Arc<AtomicU64>,
 }
 
 fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>>
@@ -183,10 +176,8 @@ where
 
 impl ParamServer {
     fn stamp(&self) -> Time {
-        match self.time_base {
-            TimeBase::Wall => crate::interface::stamp(plant_loop::wall_ns() as f64 * 1e-9),
-            TimeBase::Sim => Time::default(),
-        }
+        let ns = self.now.load(Ordering::Relaxed);
+        Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
     }
 
     fn announce(&self, new: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>, changed: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>) {
@@ -353,6 +344,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
 
     let (retune_tx, retune_rx) = channel::<Retune>();
     let (log_tx, log_rx) = channel::<LogLine>();
+    let mut plant = PlantLoop::new(settings.clone(), sim, io, &fqn, log_tx.clone());
     let events_topic = context.get_parameter_events_topic();
     let params = ParamServer {
         describe: create_server(&mut node, &fqn, "describe_parameters", "DescribeParameters")?,
@@ -366,7 +358,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         settings: settings.clone(),
         retunes: retune_tx,
         log: log_tx.clone(),
-        time_base: if settings.sim_time { TimeBase::Sim } else { TimeBase::Wall },
+        now: plant.ros_time(),
     };
     params.announce(params::all(&settings), Vec::new());
 
@@ -376,16 +368,10 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         let s = Arc::clone(&param_stop);
         std::thread::Builder::new().name("parameters".into()).spawn(move || params.run(s)).context("cannot start the parameter thread")?
     };
-    let node_label = fqn.clone();
     let loop_stop = Arc::clone(&stop);
-    let loop_log = log_tx.clone();
-    let loop_settings = settings.clone();
     let loop_thread = std::thread::Builder::new()
         .name("plant_loop".into())
-        .spawn(move || {
-            let mut lp = PlantLoop::new(loop_settings, sim, io, &node_label, loop_log);
-            lp.run(&retune_rx, &loop_stop)
-        })
+        .spawn(move || plant.run(&retune_rx, &loop_stop))
         .context("cannot start the plant loop thread")?;
     drop(log_tx);
 

@@ -13,7 +13,7 @@ use crate::physics::Ix;
 use crate::road::{AnyRoad, ProfileRoad, RoadSamples, RoadSpec};
 use crate::sim::{Sample, Simulation};
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 
@@ -205,6 +205,8 @@ pub struct PlantLoop<I: PlantIo> {
     topic_road_fresh: bool,
     counters: Counters,
     log: Sender<LogLine>,
+    /// The node's current ROS time (ns), for stamps made on other threads (parameter events).
+    now: Arc<AtomicU64>,
 }
 
 /// Where the pacing restarted (rate or real-time-factor change).
@@ -221,6 +223,7 @@ impl<I: PlantIo> PlantLoop<I> {
         let window = WindowRms::new(window_len(&settings));
         let topic_road_fresh = settings.road.source == RoadSource::Topic;
         let last_publish_index = publish_index(&settings, sim.time());
+        let wall_mode = !settings.sim_time;
         PlantLoop {
             settings,
             sim,
@@ -235,7 +238,14 @@ impl<I: PlantIo> PlantLoop<I> {
             topic_road_fresh,
             counters: Counters::default(),
             log,
+            // Until the loop starts: Unix time in wall-clock mode, 0 in sim time.
+            now: Arc::new(AtomicU64::new(if wall_mode { wall_ns() } else { 0 })),
         }
+    }
+
+    /// The node's ROS time in ns, updated every tick (wall-clock mode: Unix time).
+    pub fn ros_time(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.now)
     }
 
     pub fn simulation(&self) -> &Simulation<AnyRoad> {
@@ -413,6 +423,7 @@ impl<I: PlantIo> PlantLoop<I> {
         if !self.settings.sim_time {
             self.time_base_ns = wall_ns();
         }
+        self.now.store(self.time_base_ns, Ordering::Relaxed);
         let mut seg = self.segment(start_ns);
         let mut hist = Histogram::default();
         let mut diag_window = Window::default();
@@ -491,6 +502,7 @@ impl<I: PlantIo> PlantLoop<I> {
                     monotonic_ns()
                 }
             };
+            self.now.store(self.time_base_ns + (self.sim.time() * 1e9).round() as u64, Ordering::Relaxed);
             if now >= next_diag {
                 let wall = (now - rtf_wall0) as f64 * 1e-9;
                 measured_rtf = (self.sim.time() - rtf_sim0) / wall;
