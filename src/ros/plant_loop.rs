@@ -205,6 +205,8 @@ pub struct PlantLoop<I: PlantIo> {
     topic_road_fresh: bool,
     counters: Counters,
     log: Sender<LogLine>,
+    /// Monotonic time of the last /clock in as-fast-as-possible mode, ns.
+    last_clock_ns: u64,
     /// The node's current ROS time (ns), for stamps made on other threads (parameter events).
     now: Arc<AtomicU64>,
 }
@@ -238,6 +240,7 @@ impl<I: PlantIo> PlantLoop<I> {
             topic_road_fresh,
             counters: Counters::default(),
             log,
+            last_clock_ns: 0,
             // Until the loop starts: Unix time in wall-clock mode, 0 in sim time.
             now: Arc::new(AtomicU64::new(if wall_mode { wall_ns() } else { 0 })),
         }
@@ -404,7 +407,15 @@ impl<I: PlantIo> PlantLoop<I> {
         errs += self.io.publish_metrics(&m).is_err() as u64;
         errs += self.io.publish_state(&st).is_err() as u64;
         if self.settings.sim_time {
-            errs += self.io.publish_clock(stamp).is_err() as u64;
+            // As fast as possible, /clock goes out at most once per wall millisecond: its
+            // consumers only follow time, and at 1000x real time every sample would triple the
+            // DDS writes. Paced sim time publishes it with every metrics message.
+            let fast = self.settings.real_time_factor == 0.0;
+            let now = if fast { monotonic_ns() } else { 0 };
+            if !fast || now >= self.last_clock_ns + 1_000_000 {
+                self.last_clock_ns = now;
+                errs += self.io.publish_clock(stamp).is_err() as u64;
+            }
         }
         self.counters.publish_errors += errs;
     }
@@ -651,9 +662,9 @@ mod tests {
         let sum = lp.run(&rx, &AtomicBool::new(false));
         assert_eq!(sum.steps, 20_000);
         assert_eq!(lp.simulation().state(), reference.state());
-        // 100 Hz of 20 s, stamped in sim time, /clock with each.
+        // 100 Hz of 20 s, stamped in sim time; /clock at most once per wall millisecond.
         assert_eq!(lp.io.metrics.len(), 2000);
-        assert_eq!(lp.io.clocks.len(), 2000);
+        assert!(!lp.io.clocks.is_empty() && lp.io.clocks.len() <= 2000);
         assert_eq!(crate::interface::seconds(&lp.io.metrics[1999].header.stamp), 20.0);
         let last = lp.io.metrics.last().unwrap();
         // The 5 s window RMS is bounded by the whole-run RMS scale (same signal).
