@@ -108,3 +108,21 @@ def test_skyhook_controller_closes_the_loop(ros, start_node, collect):
     finally:
         ctrl.send_signal(sig.SIGTERM)
         assert ctrl.wait(timeout=10) == 0, ctrl.stderr.read()
+
+
+def test_road_file_switch_at_run_time(ros, start_node, collect, tmp_path):
+    from test_node_params import set_atomic, strp, get
+    start_node("-p", "road.source:=harmonic", "-p", "road.amplitude:=0.0")
+    s = collect(State, "/half_car/state", depth=1000)
+    # A missing file is refused with the reason and nothing changes.
+    r = set_atomic(ros, strp("road.source", "file"), strp("road.file", str(tmp_path / "nope.csv")))
+    assert not r.successful and "nope.csv" in r.reason, r.reason
+    assert get(ros, "road.source")["road.source"] == "harmonic"
+    csv = tmp_path / "road.csv"
+    csv.write_text("t,zf,zr\n0.0,0.03,0.03\n100000.0,0.03,0.03\n")
+    r = set_atomic(ros, strp("road.source", "file"), strp("road.file", str(csv)))
+    assert r.successful, r.reason
+    # Static truth again: a constant 3 cm under both wheels lifts the whole car by 3 cm.
+    assert spin_for(ros, 10.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.03)
+    spin_for(ros, 3.0)
+    assert abs(s.msgs[-1].body_z - 0.03) < 1.5e-3, s.msgs[-1].body_z
