@@ -68,3 +68,14 @@ def test_sim_time_publishes_clock(ros, start_node, collect):
     # Paced at 5x: simulated seconds per wall second (loose: wall-clock scheduling).
     rate = (clocks[-1] - clocks[0]) / (c.times[-1] - c.times[0])
     assert 3.0 < rate < 7.0, rate
+
+
+def test_status_line_goes_to_rosout(ros, start_node, collect):
+    from rcl_interfaces.msg import Log
+    logs = collect(Log, "/rosout", depth=100)
+    n = start_node()  # status_period_s 1.0 (conftest)
+    assert logs.wait(1, 10.0) and spin_for(ros, 5.0, lambda: any("real-time factor" in m.msg for m in logs.msgs)), \
+        [m.msg for m in logs.msgs]
+    line = next(m for m in logs.msgs if "real-time factor" in m.msg)
+    assert line.name == "half_car" and "body accel RMS" in line.msg
+    assert "real-time factor" in n.log()  # and on stderr
