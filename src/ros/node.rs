@@ -28,7 +28,7 @@ use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::{ParameterEvent, SetParame
 use ros2_interfaces_jazzy_serde::rcl_interfaces::srv::*;
 use ros2_interfaces_jazzy_serde::rosgraph_msgs::msg::Clock;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Sender};
 use std::sync::Arc;
 use std::time::Duration;
@@ -155,8 +155,8 @@ struct ParamServer {
     settings: PlantSettings,
     retunes: Sender<Retune>,
     log: Sender<LogLine>,
-    /// The loop's ROS time, ns (sim time or wall clock): stamps of the events.
-    now: Arc<AtomicU64>,
+    /// The loop's clocks: event stamps, and the time a new road must catch up to.
+    clock: Arc<plant_loop::SharedClock>,
 }
 
 fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>>
@@ -176,7 +176,7 @@ where
 
 impl ParamServer {
     fn stamp(&self) -> Time {
-        let ns = self.now.load(Ordering::Relaxed);
+        let ns = self.clock.ros_ns.load(Ordering::Relaxed);
         Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
     }
 
@@ -194,7 +194,9 @@ impl ParamServer {
         }
         let road = if plant_loop::road_changed(&self.settings, &next) {
             let profile = load_profile(&next).map_err(|e| e.to_string())?;
-            Some(plant_loop::build_road(&next, profile)?)
+            let mut road = plant_loop::build_road(&next, profile)?;
+            plant_loop::catch_up(&mut road, self.clock.sim_ns.load(Ordering::Relaxed) as f64 * 1e-9);
+            Some(road)
         } else {
             None
         };
@@ -358,7 +360,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         settings: settings.clone(),
         retunes: retune_tx,
         log: log_tx.clone(),
-        now: plant.ros_time(),
+        clock: plant.clock(),
     };
     params.announce(params::all(&settings), Vec::new());
 

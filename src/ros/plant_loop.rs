@@ -136,6 +136,27 @@ pub struct LogLine {
     pub text: String,
 }
 
+/// The loop's clocks as other threads see them (relaxed: a tick old at most).
+#[derive(Debug, Default)]
+pub struct SharedClock {
+    /// ROS time of the newest step, ns (Unix time in wall-clock mode, sim time otherwise).
+    pub ros_ns: AtomicU64,
+    /// Simulated time of the newest step, ns.
+    pub sim_ns: AtomicU64,
+}
+
+/// Generate a freshly built road up to time `t` in 10 s pieces, so a generator that starts at
+/// t = 0 (the same road as a run from the start with this seed) prunes as it goes. Done on the
+/// parameter thread; the loop then only adds the last few steps.
+pub fn catch_up(road: &mut AnyRoad, t: f64) {
+    use crate::road::Road;
+    let mut x = 0.0;
+    while x < t {
+        x = (x + 10.0).min(t);
+        road.prepare(x);
+    }
+}
+
 /// Does a change from `old` to `new` need a new road?
 pub fn road_changed(old: &PlantSettings, new: &PlantSettings) -> bool {
     old.road != new.road || old.speed != new.speed
@@ -207,8 +228,8 @@ pub struct PlantLoop<I: PlantIo> {
     log: Sender<LogLine>,
     /// Monotonic time of the last /clock in as-fast-as-possible mode, ns.
     last_clock_ns: u64,
-    /// The node's current ROS time (ns), for stamps made on other threads (parameter events).
-    now: Arc<AtomicU64>,
+    /// The node's clocks, for other threads (parameter-event stamps, road catch-up).
+    clock: Arc<SharedClock>,
 }
 
 /// Where the pacing restarted (rate or real-time-factor change).
@@ -242,13 +263,13 @@ impl<I: PlantIo> PlantLoop<I> {
             log,
             last_clock_ns: 0,
             // Until the loop starts: Unix time in wall-clock mode, 0 in sim time.
-            now: Arc::new(AtomicU64::new(if wall_mode { wall_ns() } else { 0 })),
+            clock: Arc::new(SharedClock { ros_ns: AtomicU64::new(if wall_mode { wall_ns() } else { 0 }), sim_ns: AtomicU64::new(0) }),
         }
     }
 
-    /// The node's ROS time in ns, updated every tick (wall-clock mode: Unix time).
-    pub fn ros_time(&self) -> Arc<AtomicU64> {
-        Arc::clone(&self.now)
+    /// The node's clocks, updated every tick.
+    pub fn clock(&self) -> Arc<SharedClock> {
+        Arc::clone(&self.clock)
     }
 
     pub fn simulation(&self) -> &Simulation<AnyRoad> {
@@ -434,7 +455,7 @@ impl<I: PlantIo> PlantLoop<I> {
         if !self.settings.sim_time {
             self.time_base_ns = wall_ns();
         }
-        self.now.store(self.time_base_ns, Ordering::Relaxed);
+        self.clock.ros_ns.store(self.time_base_ns, Ordering::Relaxed);
         let mut seg = self.segment(start_ns);
         let mut hist = Histogram::default();
         let mut diag_window = Window::default();
@@ -513,7 +534,9 @@ impl<I: PlantIo> PlantLoop<I> {
                     monotonic_ns()
                 }
             };
-            self.now.store(self.time_base_ns + (self.sim.time() * 1e9).round() as u64, Ordering::Relaxed);
+            let sim_ns = (self.sim.time() * 1e9).round() as u64;
+            self.clock.sim_ns.store(sim_ns, Ordering::Relaxed);
+            self.clock.ros_ns.store(self.time_base_ns + sim_ns, Ordering::Relaxed);
             if now >= next_diag {
                 let wall = (now - rtf_wall0) as f64 * 1e-9;
                 measured_rtf = (self.sim.time() - rtf_sim0) / wall;
@@ -728,6 +751,23 @@ mod tests {
         let t: Vec<f64> = lp.io.metrics.iter().map(|m| crate::interface::seconds(&m.header.stamp)).collect();
         assert_eq!(t.len(), 60);
         assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.01).abs() < 1e-6), "{t:?}");
+    }
+
+    #[test]
+    fn road_built_mid_run_is_the_road_of_a_run_from_the_start() {
+        use crate::road::Road;
+        let s = PlantSettings::default();
+        // Truth: the road as a run prepares it, step by step from t = 0.
+        let mut a = build_road(&s, None).unwrap();
+        for k in 1..=100_000u64 {
+            a.prepare(k as f64 * 1e-3);
+        }
+        let mut b = build_road(&s, None).unwrap();
+        catch_up(&mut b, 99.99);
+        b.prepare(100.0);
+        for t in [99.999, 100.0] {
+            assert_eq!(a.heights(t), b.heights(t), "t = {t}");
+        }
     }
 
     #[test]
