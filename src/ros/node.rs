@@ -12,7 +12,7 @@ use super::plant_loop::{self, Level, LogLine, PlantIo, PlantLoop, Retune, Summar
 use super::sink::{MessageSink, Tapped};
 use crate::config::table::{self, Typing};
 use crate::config::{PlantSettings, RoadSource};
-use crate::interface::{cdr, ActuatorForce, Metrics, RoadProfile, State, Time};
+use crate::interface::{ActuatorForce, Metrics, RoadProfile, State, Time};
 use crate::road::RoadSamples;
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
@@ -95,11 +95,8 @@ pub struct DdsIo {
 impl DdsIo {
     fn tap<T: serde::Serialize>(&mut self, topic: fn(&TopicNames) -> &String, type_name: &'static str, stamp: Option<&Time>, msg: &T) {
         if let Some(sink) = &mut self.sink {
-            let log_time_ns = plant_loop::wall_ns();
-            let publish_time_ns =
-                stamp.map_or(log_time_ns, |t| t.sec as u64 * 1_000_000_000 + t.nanosec as u64);
-            if let Ok(cdr) = cdr::encode(msg) {
-                sink.offer(Tapped { topic: topic(&self.names).clone(), type_name, log_time_ns, publish_time_ns, cdr });
+            if let Some(t) = Tapped::encode(topic(&self.names), type_name, stamp, msg) {
+                sink.offer(t);
             }
         }
     }
@@ -157,6 +154,7 @@ struct ParamServer {
     log: Sender<LogLine>,
     /// The loop's clocks: event stamps, and the time a new road must catch up to.
     clock: Arc<plant_loop::SharedClock>,
+    sink: Option<Box<dyn MessageSink>>,
 }
 
 fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>>
@@ -180,11 +178,17 @@ impl ParamServer {
         Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
     }
 
-    fn announce(&self, new: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>, changed: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>) {
+    fn announce(&mut self, new: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>, changed: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>) {
         if new.is_empty() && changed.is_empty() {
             return;
         }
-        let _ = self.events.publish(params::event(&self.fqn, self.stamp(), new, changed));
+        let ev = params::event(&self.fqn, self.stamp(), new, changed);
+        if let Some(sink) = &mut self.sink {
+            if let Some(t) = Tapped::encode("/parameter_events", "rcl_interfaces/msg/ParameterEvent", Some(&ev.stamp), &ev) {
+                sink.offer(t);
+            }
+        }
+        let _ = self.events.publish(ev);
     }
 
     /// Validate, build the road if needed, hand the change to the loop and announce it.
@@ -307,10 +311,14 @@ fn domain_id() -> Result<u16> {
     }
 }
 
-/// Options for embedding (tests, benchmarks): a sink for every message.
+/// Options for embedding (the recorder, tests): where copies of the messages go.
 #[derive(Default)]
 pub struct NodeExtras {
+    /// Every message the loop publishes or receives (metrics, state, clock, diagnostics, road,
+    /// actuator_force); called on the integration thread.
     pub sink: Option<Box<dyn MessageSink>>,
+    /// Every `/parameter_events` message the node publishes; called on the parameter thread.
+    pub parameter_sink: Option<Box<dyn MessageSink>>,
 }
 
 /// Run the node until SIGINT/SIGTERM or `stop_after_s`; returns the loop's summary.
@@ -348,7 +356,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     let (log_tx, log_rx) = channel::<LogLine>();
     let mut plant = PlantLoop::new(settings.clone(), sim, io, &fqn, log_tx.clone());
     let events_topic = context.get_parameter_events_topic();
-    let params = ParamServer {
+    let mut params = ParamServer {
         describe: create_server(&mut node, &fqn, "describe_parameters", "DescribeParameters")?,
         get_types: create_server(&mut node, &fqn, "get_parameter_types", "GetParameterTypes")?,
         get: create_server(&mut node, &fqn, "get_parameters", "GetParameters")?,
@@ -361,6 +369,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         retunes: retune_tx,
         log: log_tx.clone(),
         clock: plant.clock(),
+        sink: extras.parameter_sink,
     };
     params.announce(params::all(&settings), Vec::new());
 

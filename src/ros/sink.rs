@@ -19,6 +19,16 @@ pub struct Tapped {
     pub cdr: Vec<u8>,
 }
 
+impl Tapped {
+    /// `msg` as sent now on `topic`; its publish time is `stamp` (or now, without one).
+    pub fn encode<T: serde::Serialize>(topic: &str, type_name: &'static str, stamp: Option<&crate::interface::Time>, msg: &T) -> Option<Tapped> {
+        let log_time_ns = super::plant_loop::wall_ns();
+        let publish_time_ns = stamp.map_or(log_time_ns, |t| t.sec.max(0) as u64 * 1_000_000_000 + t.nanosec as u64);
+        let cdr = crate::interface::cdr::encode(msg).ok()?;
+        Some(Tapped { topic: topic.to_string(), type_name, log_time_ns, publish_time_ns, cdr })
+    }
+}
+
 /// A consumer of tapped messages. Called on the integration thread: must return at once.
 pub trait MessageSink: Send {
     fn offer(&mut self, msg: Tapped);
@@ -28,7 +38,9 @@ pub trait MessageSink: Send {
     }
 }
 
-/// A bounded channel to a consumer thread; full means dropped, never blocked.
+/// A bounded channel to a consumer thread; full means dropped, never blocked. Clones feed the
+/// same channel (one for the loop, one for the parameter thread), each counting its drops.
+#[derive(Clone)]
 pub struct ChannelSink {
     tx: SyncSender<Tapped>,
     dropped: u64,
@@ -56,6 +68,16 @@ impl MessageSink for ChannelSink {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tapped_carries_the_cdr_and_the_stamp() {
+        use crate::interface::{cdr, stamp, ActuatorForce, Header};
+        let m = ActuatorForce { header: Header { stamp: stamp(12.5), frame_id: "base_link".into() }, front: 1.0, rear: -2.0 };
+        let t = Tapped::encode("/half_car/actuator_force", "half_car_msgs/msg/ActuatorForce", Some(&m.header.stamp), &m).unwrap();
+        assert_eq!(t.publish_time_ns, 12_500_000_000);
+        assert!(t.log_time_ns > 1_600_000_000_000_000_000, "wall clock in ns");
+        assert_eq!(cdr::decode::<ActuatorForce>(&t.cdr).unwrap(), m);
+    }
 
     #[test]
     fn full_channel_drops_and_counts_instead_of_blocking() {
