@@ -126,3 +126,30 @@ fn iso_classes_are_the_geometric_means() {
     }
     assert_eq!(IsoClass::nearest(64e-6), IsoClass::B, "the study's 64e-6 is the class B mean");
 }
+
+#[test]
+fn roads_still_answer_for_the_start_of_a_step_after_preparing_its_end() {
+    // The integrator prepares the road for the end of a step, then asks for its start: pruning
+    // must not drop the segment the start (or the delayed rear at the start) falls in.
+    let (wheelbase, speed, dt) = (2.8, 15.0, 1e-3);
+    let tau = wheelbase / speed;
+    let t: Vec<f64> = (0..2000).map(|k| k as f64 * 0.005).collect();
+    let zf: Vec<f64> = t.iter().map(|x| (3.0 * x).sin()).collect();
+    let samples = Arc::new(RoadSamples { t: t.clone(), zf, zr: None });
+    let mut road = RoadSpec::Profile(samples).build(wheelbase, speed, dt, 0);
+    for k in 1..5000 {
+        let (t0, t1) = ((k - 1) as f64 * dt, k as f64 * dt);
+        road.prepare(t1);
+        for tq in [t0, 0.5 * (t0 + t1), t1] {
+            let [f, r] = road.heights(tq);
+            let lin = |x: f64| {
+                let i = ((x / 0.005).floor() as usize).min(t.len() - 2);
+                let a = (3.0 * t[i]).sin();
+                let b = (3.0 * t[i + 1]).sin();
+                if x <= 0.0 { (0.0f64).sin() } else { a + (b - a) * (x - t[i]) / 0.005 }
+            };
+            assert!((f - lin(tq)).abs() < 1e-12, "front at {tq}");
+            assert!((r - lin(tq - tau)).abs() < 1e-12, "rear at {tq}: {r} vs {}", lin(tq - tau));
+        }
+    }
+}

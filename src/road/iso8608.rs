@@ -2,7 +2,7 @@
 //! Ornstein-Uhlenbeck process so its statistics do not depend on the step.
 
 use super::track::{Cursor, SampleTrack};
-use super::Road;
+use super::{Road, QUERY_HISTORY_S};
 use crate::physics::{ParamError, Range};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -175,7 +175,7 @@ impl Road for Iso8608Road {
             self.track.push(tk, self.generator.next_sample());
             self.next_index += 1;
         }
-        self.track.prune_before(t - self.delay - 2.0 * self.dt);
+        self.track.prune_before(t - QUERY_HISTORY_S - self.delay);
     }
     #[inline]
     fn heights(&self, t: f64) -> [f64; 2] {

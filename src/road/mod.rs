@@ -14,11 +14,16 @@ pub use track::SampleTrack;
 /// A road as seen by the two wheels.
 pub trait Road {
     /// Make `heights` answerable for every time up to `t` (generate samples; prune history).
-    /// Times passed are non-decreasing.
+    /// Times passed are non-decreasing, and later queries reach back at most
+    /// [`QUERY_HISTORY_S`] before `t` (the integrator asks for the start of its step).
     fn prepare(&mut self, t: f64);
     /// Road height under (front, rear) wheel at time `t`, m.
     fn heights(&self, t: f64) -> [f64; 2];
 }
+
+/// How far before the newest `prepare` time a road must still answer, s. One outer step of
+/// the plant (at most 0.1 s at the lowest accepted rate of 10 Hz) with a wide margin.
+pub const QUERY_HISTORY_S: f64 = 1.0;
 
 /// Rear-wheel delay of the front profile, `tau = (lf + lr)/v` (SPEC 4), s.
 pub fn wheelbase_delay(wheelbase: f64, speed: f64) -> f64 {

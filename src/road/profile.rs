@@ -2,7 +2,7 @@
 //! rear either given or the front delayed by the wheelbase.
 
 use super::track::{Cursor, SampleTrack};
-use super::Road;
+use super::{Road, QUERY_HISTORY_S};
 
 /// Road samples as read from a file: times, front heights and optionally rear heights.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -70,10 +70,11 @@ impl ProfileRoad {
 
 impl Road for ProfileRoad {
     fn prepare(&mut self, t: f64) {
-        let keep_from = if self.rear.is_some() { t } else { t - self.delay };
-        self.front.prune_before(keep_from - 1e-9);
+        let oldest_query = t - QUERY_HISTORY_S;
+        let keep_from = if self.rear.is_some() { oldest_query } else { oldest_query - self.delay };
+        self.front.prune_before(keep_from);
         if let Some(rear) = &mut self.rear {
-            rear.prune_before(t - 1e-9);
+            rear.prune_before(oldest_query);
         }
     }
     #[inline]
