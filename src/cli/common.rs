@@ -133,6 +133,24 @@ pub fn run_spec(settings: &PlantSettings, profile: Option<Arc<RoadSamples>>) -> 
     settings.run_spec(profile).map_err(|e| anyhow!(e))
 }
 
+/// The time window of a batch run: RMS over samples with `warmup < t <= duration`.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct RunWindow {
+    /// Simulated duration of each run, s.
+    #[arg(long, default_value_t = 100.0)]
+    pub duration: f64,
+    /// Samples with t <= warmup are left out of the RMS, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub warmup: f64,
+}
+
+impl RunWindow {
+    /// Check the window against the road it drives over.
+    pub fn check(&self, profile: Option<&RoadSamples>) -> Result<()> {
+        check_window(self.duration, self.warmup, profile)
+    }
+}
+
 /// Check a run window against the road it drives over.
 pub fn check_window(duration: f64, warmup: f64, profile: Option<&RoadSamples>) -> Result<()> {
     if !(duration.is_finite() && duration > 0.0) {

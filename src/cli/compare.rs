@@ -1,7 +1,7 @@
 //! `half_car compare`: original, INES and IDES on identical road realisations over several
 //! seeds; RMS per variant and % changes as mean +- std (the study's Table 4, SPEC 9).
 
-use super::common::{self, PlantArgs};
+use super::common::{self, PlantArgs, RunWindow};
 use crate::metrics::Indicators;
 use crate::physics::AbsorberKind;
 use crate::sim;
@@ -14,12 +14,8 @@ pub struct CompareArgs {
     /// Number of road seeds; seeds are seed, seed+1, ... (--seed, default 1).
     #[arg(long, default_value_t = 20)]
     pub seeds: u64,
-    /// Simulated duration per run, s.
-    #[arg(long, default_value_t = 100.0)]
-    pub duration: f64,
-    /// Samples with t <= warmup are left out of the RMS, s.
-    #[arg(long, default_value_t = 10.0)]
-    pub warmup: f64,
+    #[command(flatten)]
+    pub window: RunWindow,
     #[command(flatten)]
     pub plant: PlantArgs,
     /// Print one JSON object instead of a table.
@@ -39,7 +35,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         return Err(anyhow!("--seeds must be at least 1"));
     }
     let (settings, profile) = common::load_settings(&a.plant, None)?;
-    common::check_window(a.duration, a.warmup, profile.as_deref())?;
+    a.window.check(profile.as_deref())?;
     let base = common::run_spec(&settings, profile)?;
     let first_seed = base.seed;
     // Every variant keeps the absorber values of the params file when it is of that kind.
@@ -60,7 +56,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         .map(|&(seed, kind)| {
             let mut spec = base.with_params(params_for(kind));
             spec.seed = seed;
-            sim::run_rms(&mut spec.build(), a.duration, a.warmup)
+            sim::run_rms(&mut spec.build(), a.window.duration, a.window.warmup)
                 .map(|s| s.rms)
                 .map_err(|e| anyhow!("{kind} seed {seed}: {e}"))
         })
@@ -106,8 +102,8 @@ pub fn run(a: &CompareArgs) -> Result<()> {
             "speed": settings.speed,
             "road": base.road.describe(),
             "seeds": (first_seed..first_seed + a.seeds).collect::<Vec<_>>(),
-            "duration": a.duration,
-            "warmup": a.warmup,
+            "duration": a.window.duration,
+            "warmup": a.window.warmup,
             "rate_hz": settings.rate_hz,
             "rms": per_variant.iter().map(|(k, s)| (k.name().to_string(), stat_obj(s))).collect::<serde_json::Map<_, _>>(),
             "percent_change": changes.iter().map(|(l, s)| (l.to_string(), stat_obj(s))).collect::<serde_json::Map<_, _>>(),
@@ -121,8 +117,8 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         base.road.describe(),
         first_seed,
         first_seed + a.seeds - 1,
-        a.warmup,
-        a.duration
+        a.window.warmup,
+        a.window.duration
     );
     print!("{:<22}", "RMS");
     for (n, u) in Indicators::NAMES.iter().zip(Indicators::UNITS) {

@@ -1,6 +1,6 @@
 //! `half_car simulate`: one run, RMS of the six indicators over (warmup, duration].
 
-use super::common::{self, PlantArgs};
+use super::common::{self, PlantArgs, RunWindow};
 use crate::metrics::Indicators;
 use crate::sim;
 use anyhow::{anyhow, Result};
@@ -11,12 +11,8 @@ pub struct SimulateArgs {
     /// Half-car variant: original, ines or ides [default: ides, or the params file's].
     #[arg(long, value_parser = ["original", "ines", "ides"])]
     pub variant: Option<String>,
-    /// Simulated duration, s.
-    #[arg(long, default_value_t = 100.0)]
-    pub duration: f64,
-    /// Samples with t <= warmup are left out of the RMS, s.
-    #[arg(long, default_value_t = 10.0)]
-    pub warmup: f64,
+    #[command(flatten)]
+    pub window: RunWindow,
     #[command(flatten)]
     pub plant: PlantArgs,
     /// Print one JSON object instead of a table.
@@ -26,10 +22,10 @@ pub struct SimulateArgs {
 
 pub fn run(a: &SimulateArgs) -> Result<()> {
     let (settings, profile) = common::load_settings(&a.plant, a.variant.as_deref())?;
-    common::check_window(a.duration, a.warmup, profile.as_deref())?;
+    a.window.check(profile.as_deref())?;
     let spec = common::run_spec(&settings, profile)?;
     let started = std::time::Instant::now();
-    let summary = sim::run_rms(&mut spec.build(), a.duration, a.warmup).map_err(|e| anyhow!("simulation failed: {e}"))?;
+    let summary = sim::run_rms(&mut spec.build(), a.window.duration, a.window.warmup).map_err(|e| anyhow!("simulation failed: {e}"))?;
     let wall = started.elapsed().as_secs_f64();
     if a.json {
         let mut obj = common::rms_json(&summary.rms);
@@ -38,8 +34,8 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         obj.insert("road".into(), serde_json::json!(spec.road.describe()));
         obj.insert("seed".into(), serde_json::json!(spec.seed));
         obj.insert("rate_hz".into(), serde_json::json!(settings.rate_hz));
-        obj.insert("duration".into(), serde_json::json!(a.duration));
-        obj.insert("warmup".into(), serde_json::json!(a.warmup));
+        obj.insert("duration".into(), serde_json::json!(a.window.duration));
+        obj.insert("warmup".into(), serde_json::json!(a.window.warmup));
         obj.insert("samples".into(), serde_json::json!(summary.samples));
         obj.insert("params".into(), serde_json::to_value(settings.params)?);
         obj.insert("wall_s".into(), serde_json::json!(wall));
@@ -47,12 +43,12 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     } else {
         println!(
             "variant {} | speed {} m/s | road {} | seed {} | step {} s | RMS over ({}, {}] s, {} samples",
-            settings.params.kind, settings.speed, spec.road.describe(), spec.seed, spec.dt, a.warmup, a.duration, summary.samples
+            settings.params.kind, settings.speed, spec.road.describe(), spec.seed, spec.dt, a.window.warmup, a.window.duration, summary.samples
         );
         for ((label, unit), v) in Indicators::LABELS.iter().zip(Indicators::UNITS).zip(summary.rms.to_array()) {
             println!("  {label:<30} {v:>14.6e} {unit}");
         }
-        eprintln!("({:.0} simulated s per wall s)", a.duration / wall.max(1e-9));
+        eprintln!("({:.0} simulated s per wall s)", a.window.duration / wall.max(1e-9));
     }
     Ok(())
 }
