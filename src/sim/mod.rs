@@ -21,11 +21,17 @@ pub struct Sample {
     pub substeps: u32,
 }
 
-/// The plant on a road, stepped at a fixed `dt`. Time is `steps * dt` (no accumulated drift).
+/// The plant on a road, stepped at a fixed `dt`. Time is `t_base + k * dt` with `k` the steps
+/// since the last change of `dt` (no accumulated drift).
 pub struct Simulation<R: Road> {
     plant: HalfCar,
     pub road: R,
     dt: f64,
+    /// Time at which `dt` last changed, s.
+    t_base: f64,
+    /// Steps since `t_base`.
+    steps_since_base: u64,
+    /// Steps since the start.
     steps: u64,
     state: HalfCarState,
     actuator: [f64; 2],
@@ -36,11 +42,25 @@ impl<R: Road> Simulation<R> {
     /// Starts at rest in static equilibrium at `t = 0`.
     pub fn new(params: HalfCarParams, mut road: R, dt: f64) -> Self {
         road.prepare(0.0);
-        Simulation { plant: HalfCar::new(params), road, dt, steps: 0, state: [0.0; N_STATES], actuator: [0.0; 2], substeps: 0 }
+        Simulation {
+            plant: HalfCar::new(params),
+            road,
+            dt,
+            t_base: 0.0,
+            steps_since_base: 0,
+            steps: 0,
+            state: [0.0; N_STATES],
+            actuator: [0.0; 2],
+            substeps: 0,
+        }
     }
 
     pub fn time(&self) -> f64 {
-        self.steps as f64 * self.dt
+        self.time_after(self.steps_since_base)
+    }
+
+    fn time_after(&self, steps_since_base: u64) -> f64 {
+        self.t_base + steps_since_base as f64 * self.dt
     }
 
     pub fn steps(&self) -> u64 {
@@ -82,12 +102,11 @@ impl<R: Road> Simulation<R> {
         }
     }
 
-    /// Change the step (the node's `rate_hz`), keeping simulated time continuous.
+    /// Change the step (the node's `rate_hz`); simulated time continues from where it is.
     pub fn set_dt(&mut self, dt: f64) {
-        // Re-base the step counter so time() is unchanged up to one new step.
-        let t = self.time();
+        self.t_base = self.time();
+        self.steps_since_base = 0;
         self.dt = dt;
-        self.steps = (t / dt).round() as u64;
     }
 
     fn inputs_at(&self, t: f64) -> HalfCarInputs {
@@ -106,13 +125,14 @@ impl<R: Road> Simulation<R> {
     /// Advance one step `dt` and return the sample at the new time. On error nothing changes.
     pub fn step(&mut self) -> Result<Sample, IntegrationError> {
         let t = self.time();
-        let t_next = (self.steps + 1) as f64 * self.dt;
+        let t_next = self.time_after(self.steps_since_base + 1);
         self.road.prepare(t_next);
         let plant = self.plant;
         let actuator = self.actuator;
         let road = &self.road;
         let sys = plant.driven_by(|tau| HalfCarInputs { road: road.heights(tau), actuator });
         self.substeps = integrate::advance(&sys, t, &mut self.state, t_next - t)?;
+        self.steps_since_base += 1;
         self.steps += 1;
         Ok(self.sample())
     }
@@ -127,12 +147,14 @@ pub struct RunSummary {
     pub max_substeps: u32,
 }
 
-/// Run `sim` to `duration` seconds and return the RMS over samples with `warmup < t <= duration`.
+/// Run `sim` for `duration` seconds from where it is and return the RMS over the samples more
+/// than `warmup` seconds after that start (`warmup < t - t_start <= duration`).
 pub fn run_rms<R: Road>(sim: &mut Simulation<R>, duration: f64, warmup: f64) -> Result<RunSummary, IntegrationError> {
     let mut rms = RunningRms::default();
     let mut max_substeps = 0;
-    let total = (duration / sim.dt()).round() as u64;
-    let first_counted = (warmup / sim.dt()).round() as u64 + 1;
+    let start = sim.steps();
+    let total = start + (duration / sim.dt()).round() as u64;
+    let first_counted = start + (warmup / sim.dt()).round() as u64 + 1;
     while sim.steps() < total {
         let s = sim.step()?;
         max_substeps = max_substeps.max(s.substeps);
@@ -165,5 +187,62 @@ impl RunSpec {
     /// The same run with other plant parameters (common random numbers: same road).
     pub fn with_params(&self, params: HalfCarParams) -> RunSpec {
         RunSpec { params, ..self.clone() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::AbsorberKind;
+    use crate::road::RoadSpec;
+
+    fn spec() -> RunSpec {
+        RunSpec { params: HalfCarParams::defaults(AbsorberKind::Ides), speed: 15.0, road: RoadSpec::study_default(), seed: 2, dt: 1e-3 }
+    }
+
+    #[test]
+    fn changing_the_step_keeps_time_continuous_and_exact() {
+        let mut s = spec().build();
+        for _ in 0..1000 {
+            s.step().unwrap();
+        }
+        s.set_dt(1.0 / 3000.0);
+        assert_eq!(s.time(), 1.0);
+        for _ in 0..3000 {
+            s.step().unwrap();
+        }
+        assert!((s.time() - 2.0).abs() < 1e-12, "{}", s.time());
+        assert_eq!(s.steps(), 4000);
+    }
+
+    #[test]
+    fn retuning_keeps_the_motion_and_switching_on_relaxes_the_nodes() {
+        let mut s = spec().build();
+        for _ in 0..2000 {
+            s.step().unwrap();
+        }
+        let before = *s.state();
+        let mut p = s.plant().params;
+        p.front.b = 150.0;
+        s.set_params(p);
+        assert_eq!(*s.state(), before, "a retune must not reset the state");
+        s.set_params(HalfCarParams::defaults(AbsorberKind::Original));
+        assert!(s.state()[8..].iter().all(|v| *v == 0.0));
+        s.set_params(HalfCarParams::defaults(AbsorberKind::Ines));
+        let (zc, vc) = s.plant().corner(s.state(), 0);
+        assert_eq!((s.state()[Ix::ZBF], s.state()[Ix::VBF]), (zc, vc));
+        assert_eq!(s.sample().indicators, s.sample().indicators);
+    }
+
+    #[test]
+    fn run_rms_counts_the_window_after_the_current_time() {
+        let mut a = spec().build();
+        let full = run_rms(&mut a, 4.0, 1.0).unwrap();
+        assert_eq!(full.samples, 3000);
+        let mut b = spec().build();
+        run_rms(&mut b, 1.0, 0.0).unwrap();
+        let rest = run_rms(&mut b, 3.0, 0.0).unwrap();
+        assert_eq!(rest.samples, 3000);
+        assert_eq!(rest.rms, full.rms, "same samples, same RMS");
     }
 }
