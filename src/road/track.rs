@@ -67,9 +67,26 @@ impl SampleTrack {
     #[inline]
     pub fn value_at(&self, t: f64, cursor: &Cursor) -> f64 {
         let n = self.samples.len();
-        if n == 0 {
-            return 0.0;
+        if n < 2 {
+            return self.samples.front().map_or(0.0, |s| s.1);
         }
+        // Fast path: the cursor's segment, or the next one (monotone queries).
+        let i = cursor.0.get().saturating_sub(self.pruned).min(n - 2);
+        for j in [i, i + 1] {
+            if j + 1 < n {
+                let (ta, za) = self.samples[j];
+                let (tb, zb) = self.samples[j + 1];
+                if ta <= t && t < tb {
+                    cursor.0.set(j + self.pruned);
+                    return za + (zb - za) * (t - ta) / (tb - ta);
+                }
+            }
+        }
+        self.value_at_slow(t, cursor)
+    }
+
+    fn value_at_slow(&self, t: f64, cursor: &Cursor) -> f64 {
+        let n = self.samples.len();
         let (t0, z0) = self.samples[0];
         let (tn, zn) = self.samples[n - 1];
         if t <= t0 {
@@ -78,17 +95,19 @@ impl SampleTrack {
         if t >= tn {
             return zn;
         }
-        // Segment i: samples[i].t <= t < samples[i+1].t.
-        let mut i = cursor.0.get().saturating_sub(self.pruned).min(n - 2);
-        while self.samples[i].0 > t {
-            i -= 1;
+        // Segment i: samples[i].t <= t < samples[i+1].t, by bisection.
+        let (mut lo, mut hi) = (0, n - 1);
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.samples[mid].0 <= t {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
-        while self.samples[i + 1].0 <= t {
-            i += 1;
-        }
-        cursor.0.set(i + self.pruned);
-        let (ta, za) = self.samples[i];
-        let (tb, zb) = self.samples[i + 1];
+        cursor.0.set(lo + self.pruned);
+        let (ta, za) = self.samples[lo];
+        let (tb, zb) = self.samples[lo + 1];
         za + (zb - za) * (t - ta) / (tb - ta)
     }
 }
