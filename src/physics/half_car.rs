@@ -66,12 +66,27 @@ struct AxleForces {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HalfCar {
     pub params: HalfCarParams,
+    /// The state-independent part of [`HalfCar::max_rate`] (wheel and body modes of the
+    /// passive suspension), computed once.
+    passive_rate: f64,
+    /// Inverse mass each absorber node's branch sees: inerter, wheel and body corner in series.
+    node_m_inv: [f64; 2],
+    /// Reciprocal masses `[1/ms, 1/I_phi, 1/muf, 1/mur, 1/bf, 1/br]`: divisions are the
+    /// slowest part of `derivatives`, which the integrator calls four times a step.
+    inv: [f64; 6],
 }
 
 impl HalfCar {
     /// A plant with already validated parameters (see [`HalfCarParams::validate`]).
     pub fn new(params: HalfCarParams) -> Self {
-        HalfCar { params }
+        let v = &params.vehicle;
+        let inv = [1.0 / v.ms, 1.0 / v.i_phi, 1.0 / v.front.mu, 1.0 / v.rear.mu, 1.0 / params.front.b, 1.0 / params.rear.b];
+        let mut plant = HalfCar { params, passive_rate: 0.0, node_m_inv: [0.0; 2], inv };
+        plant.passive_rate = plant.passive_rate();
+        for i in 0..2 {
+            plant.node_m_inv[i] = inv[4 + i] + inv[2 + i] + inv[0] + plant.arm(i).powi(2) * inv[1];
+        }
+        plant
     }
 
     pub fn kind(&self) -> AbsorberKind {
@@ -114,20 +129,18 @@ impl HalfCar {
     /// Time derivative of the state (SPEC 2, explicit form: no mass matrix).
     #[inline]
     pub fn derivatives(&self, x: &HalfCarState, u: &HalfCarInputs) -> HalfCarState {
-        let v = &self.params.vehicle;
         let f = [self.axle_forces(x, u, 0), self.axle_forces(x, u, 1)];
         let load = [f[0].fs + f[0].fb, f[1].fs + f[1].fb];
         let mut dx = [0.0; N_STATES];
         dx[..4].copy_from_slice(&x[4..8]);
-        dx[Ix::VZS] = -(load[0] + load[1]) / v.ms;
-        dx[Ix::VPHI] = -(self.arm(0) * load[0] + self.arm(1) * load[1]) / v.i_phi;
+        dx[Ix::VZS] = -(load[0] + load[1]) * self.inv[0];
+        dx[Ix::VPHI] = -(self.arm(0) * load[0] + self.arm(1) * load[1]) * self.inv[1];
         for i in 0..2 {
-            let mu = if i == 0 { v.front.mu } else { v.rear.mu };
-            let au = (load[i] - f[i].ft) / mu;
+            let au = (load[i] - f[i].ft) * self.inv[2 + i];
             dx[Ix::vu(i)] = au;
             if self.params.kind.has_node() {
                 dx[Ix::zb(i)] = x[Ix::vb(i)];
-                dx[Ix::vb(i)] = au + f[i].fb / self.params.absorber(i).b;
+                dx[Ix::vb(i)] = au + f[i].fb * self.inv[4 + i];
             }
         }
         dx
@@ -185,42 +198,50 @@ impl HalfCar {
 
     /// Upper estimate of the fastest local rate |lambda| (1/s) of the linearised dynamics,
     /// for the integrator's sub-step rule. For each second-order subsystem of stiffness K,
-    /// damping C and inverse mass m_inv, |lambda| <= sqrt(K*m_inv) + C*m_inv. The absorber
-    /// node sees the inverse masses of inerter, wheel and body corner in series.
+    /// damping C and inverse mass m_inv, |lambda| <= sqrt(K*m_inv) + C*m_inv. The passive
+    /// suspension's wheel and body modes are fixed; each absorber node adds a mode of its
+    /// tangent stiffness and damping at the current state, seen through the inverse masses of
+    /// inerter, wheel and body corner in series. The sum bounds the coupled system's rate
+    /// (sqrt(a + b) <= sqrt(a) + sqrt(b) for the body modes that the node stiffens).
+    #[inline]
     pub fn max_rate(&self, x: &HalfCarState) -> f64 {
+        let mut node_rate = 0.0f64;
+        if self.params.kind.has_node() {
+            for i in 0..2 {
+                let (zc, vc) = self.corner(x, i);
+                let (kb, cb) = self.params.absorber(i).tangent(self.params.kind, zc - x[Ix::zb(i)], vc - x[Ix::vb(i)]);
+                node_rate = node_rate.max(mode_rate(kb, cb, self.node_m_inv[i]));
+            }
+        }
+        self.passive_rate + node_rate
+    }
+
+    fn passive_rate(&self) -> f64 {
         let v = &self.params.vehicle;
-        let mode = |k: f64, c: f64, m_inv: f64| (k * m_inv).sqrt() + c * m_inv;
         let mut rate = 0.0f64;
-        let mut k_sum = 0.0;
-        let mut c_sum = 0.0;
-        let mut k_pitch = 0.0;
-        let mut c_pitch = 0.0;
-        for i in 0..2 {
-            let axle = if i == 0 { &v.front } else { &v.rear };
+        let (mut k_sum, mut c_sum, mut k_pitch, mut c_pitch) = (0.0, 0.0, 0.0, 0.0);
+        for (i, axle) in [(0, &v.front), (1, &v.rear)] {
             let arm2 = self.arm(i).powi(2);
             let corner_inv = 1.0 / v.ms + arm2 / v.i_phi;
-            rate = rate.max(mode(axle.k + axle.kt, axle.c, 1.0 / axle.mu + corner_inv));
-            let (mut ke, mut ce) = (axle.k, axle.c);
-            if self.params.kind.has_node() {
-                let a = self.params.absorber(i);
-                let (zc, vc) = self.corner(x, i);
-                let (kb, cb) = a.tangent(self.params.kind, zc - x[Ix::zb(i)], vc - x[Ix::vb(i)]);
-                rate = rate.max(mode(kb, cb, 1.0 / a.b + 1.0 / axle.mu + corner_inv));
-                ke += kb;
-                ce += cb;
-            }
-            k_sum += ke;
-            c_sum += ce;
-            k_pitch += ke * arm2;
-            c_pitch += ce * arm2;
+            rate = rate.max(mode_rate(axle.k + axle.kt, axle.c, 1.0 / axle.mu + corner_inv));
+            k_sum += axle.k;
+            c_sum += axle.c;
+            k_pitch += axle.k * arm2;
+            c_pitch += axle.c * arm2;
         }
-        rate.max(mode(k_sum, c_sum, 1.0 / v.ms)).max(mode(k_pitch, c_pitch, 1.0 / v.i_phi))
+        rate.max(mode_rate(k_sum, c_sum, 1.0 / v.ms)).max(mode_rate(k_pitch, c_pitch, 1.0 / v.i_phi))
     }
 
     /// This plant driven by an input function of time, as an ODE system for the integrator.
     pub fn driven_by<F: Fn(f64) -> HalfCarInputs>(&self, inputs: F) -> Driven<'_, F> {
         Driven { plant: self, inputs }
     }
+}
+
+/// Bound on |lambda| of a second-order mode: sqrt(K*m_inv) + C*m_inv.
+#[inline(always)]
+fn mode_rate(k: f64, c: f64, m_inv: f64) -> f64 {
+    (k * m_inv).sqrt() + c * m_inv
 }
 
 /// A half-car with its inputs as a function of time.
