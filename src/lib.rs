@@ -7,6 +7,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod frequency_response;
 pub mod integrate;
 pub mod interface;
 pub mod io;

@@ -2,7 +2,10 @@
 
 pub mod common;
 pub mod compare;
+pub mod sdof;
 pub mod simulate;
+pub mod sweep;
+pub mod validate_hbm;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +24,12 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run original, INES and IDES on identical roads over several seeds: the study's table.
     Compare(compare::CompareArgs),
+    /// Harmonic frequency response by harmonic balance + pseudo-arc-length continuation.
+    Sweep(sweep::SweepArgs),
+    /// Time-domain steady-state amplitudes beside the harmonic balance (the study's Fig. 5).
+    ValidateHbm(validate_hbm::ValidateArgs),
+    /// SDOF absorber configurations I-IV under harmonic base motion (the study's Fig. 2).
+    Sdof(sdof::SdofArgs),
 }
 
 /// Entry point of the `half_car` binary.
@@ -29,6 +38,9 @@ pub fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::ValidateHbm(a) => validate_hbm::run(&a),
+        Command::Sdof(a) => sdof::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -118,6 +118,18 @@ impl AbsorberParams {
         }
     }
 
+    /// Exact partial derivatives of [`Self::branch_force`], `(dFb/dD, dFb/dDv)`. Unlike
+    /// [`Self::tangent`] (a rate bound for the sub-step rule) these keep their sign: they are
+    /// the Jacobian entries the harmonic balance solver needs (SPEC 2 branch laws).
+    #[inline]
+    pub fn branch_gradient(&self, kind: AbsorberKind, d: f64, dv: f64) -> (f64, f64) {
+        match kind {
+            AbsorberKind::Original => (0.0, 0.0),
+            AbsorberKind::Ines => (3.0 * self.kb * d * d, self.cb),
+            AbsorberKind::Ides => (self.kb + 2.0 * self.cb * d * dv, self.cb * d * d),
+        }
+    }
+
     /// Local tangent stiffness and damping of the branch, `(dFb/dD, dFb/dDv)`, at a state.
     /// Used by the integrator's sub-step rule (fastest local rate of the node).
     #[inline]

@@ -12,6 +12,8 @@ use std::sync::Once;
 pub enum Style {
     Line,
     Dashed,
+    /// Short dashes (a third line style, e.g. a third speed beside Line and Dashed).
+    Dotted,
     /// Filled circles (e.g. a Pareto front, sampled validation points).
     Points,
     /// Hollow circles (e.g. unstable solutions, markers on top of a line).
@@ -166,6 +168,9 @@ where
                     Style::Line => ctx.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(e)?,
                     Style::Dashed => ctx
                         .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(2).into()))
+                        .map_err(e)?,
+                    Style::Dotted => ctx
+                        .draw_series(DashedLineSeries::new(pts, 2, 3, color.stroke_width(2).into()))
                         .map_err(e)?,
                     Style::Points => ctx
                         .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))

@@ -1,0 +1,139 @@
+//! `half_car sdof`: frequency sweeps of the four SDOF absorber configurations of SPEC 7 (the
+//! study's Fig. 2): which has the lowest resonance peak, and I = II, III = IV numerically.
+
+use super::sweep::FrequencyArgs;
+use crate::frequency_response::sdof::{self, SdofSweep};
+use crate::physics::sdof::{SdofParams, SdofType};
+use crate::plot::{self, Chart, Series, Style};
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct SdofArgs {
+    /// Configuration: I, II, III, IV or all.
+    #[arg(long = "type", default_value = "all")]
+    pub kind: String,
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.1)]
+    pub from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 5.0)]
+    pub to: f64,
+    #[command(flatten)]
+    pub freq: FrequencyArgs,
+    /// Mass m, kg (the study's value was lost; SPEC 7 assumption).
+    #[arg(long, default_value_t = 300.0)]
+    pub m: f64,
+    /// Inertance b, kg (SPEC 7 assumption).
+    #[arg(long, default_value_t = 200.0)]
+    pub b: f64,
+    /// Main spring k1, N/m.
+    #[arg(long, default_value_t = 8000.0)]
+    pub k1: f64,
+    /// Main damper c1, N s/m.
+    #[arg(long, default_value_t = 800.0)]
+    pub c1: f64,
+    /// Absorber spring k2, N/m.
+    #[arg(long, default_value_t = 1000.0)]
+    pub k2: f64,
+    /// Nonlinear damper c2, N s/m^3.
+    #[arg(long, default_value_t = 1e6)]
+    pub c2: f64,
+    /// Skip the Floquet stability of each point.
+    #[arg(long)]
+    pub no_stability: bool,
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: Option<PathBuf>,
+    #[arg(long, value_name = "OUT.png|svg")]
+    pub plot: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn params(a: &SdofArgs) -> Result<SdofParams> {
+    let checks = [("--m", a.m, 1e-3, 1e6), ("--b", a.b, 1e-3, 1e6), ("--k1", a.k1, 0.0, 1e9), ("--c1", a.c1, 0.0, 1e7), ("--k2", a.k2, 0.0, 1e9), ("--c2", a.c2, 0.0, 1e10)];
+    for (name, v, lo, hi) in checks {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            bail!("{name} = {v} is not allowed: expected [{lo}, {hi}]");
+        }
+    }
+    Ok(SdofParams { m: a.m, k1: a.k1, c1: a.c1, k2: a.k2, c2: a.c2, b: a.b })
+}
+
+pub fn run(a: &SdofArgs) -> Result<()> {
+    let kinds: Vec<SdofType> = if a.kind.eq_ignore_ascii_case("all") {
+        SdofType::ALL.to_vec()
+    } else {
+        vec![a.kind.parse().map_err(|e: String| anyhow!("--type: {e} or all"))?]
+    };
+    let p = params(a)?;
+    let amplitude = a.freq.amplitude.unwrap_or(0.08);
+    let opts = a.freq.options(a.from, a.to, !a.no_stability)?;
+    let sweeps: Vec<SdofSweep> = kinds
+        .par_iter()
+        .map(|&k| sdof::sweep(k, p, amplitude, &opts).map_err(|e| anyhow!("type {k}: {e}")))
+        .collect::<Result<_>>()?;
+    // Twins solved at the same frequencies: I vs II, III vs IV.
+    let twins: Vec<(SdofType, SdofType, f64)> = sweeps
+        .iter()
+        .filter(|s| matches!(s.kind, SdofType::I | SdofType::III))
+        .map(|s| sdof::twin_difference(s, p, amplitude, a.freq.harmonics).map(|d| (s.kind, s.kind.series_twin(), d)))
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow!("{e}"))?;
+    let lowest = sweeps.iter().min_by(|x, y| x.peak().1.total_cmp(&y.peak().1)).map(|s| s.kind);
+    if let Some(path) = &a.csv {
+        let mut out = String::from("type,f_hz,mass,deflection,node,stable,fold\n");
+        for s in &sweeps {
+            for q in &s.points {
+                let st = q.stable.map(|b| if b { "1" } else { "0" }).unwrap_or("");
+                writeln!(out, "{},{:.9e},{:.9e},{:.9e},{:.9e},{st},{}", s.kind, q.f_hz, q.mass, q.deflection, q.node, q.fold as u8).ok();
+            }
+        }
+        std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &a.plot {
+        let styles = [Style::Line, Style::Dashed, Style::Line, Style::Dashed];
+        let mut defl = Chart::new(format!("Suspension deflection |z - z1|, A = {amplitude} m"), "frequency [Hz]", "first-harmonic amplitude [m]");
+        let mut mass = Chart::new("Mass displacement |z|", "frequency [Hz]", "first-harmonic amplitude [m]");
+        for s in &sweeps {
+            let i = SdofType::ALL.iter().position(|&k| k == s.kind).unwrap_or(0);
+            defl.series.push(Series::new(format!("type {}", s.kind), s.points.iter().map(|q| (q.f_hz, q.deflection)).collect(), styles[i], i));
+            mass.series.push(Series::new(format!("type {}", s.kind), s.points.iter().map(|q| (q.f_hz, q.mass)).collect(), styles[i], i));
+            let unstable: Vec<(f64, f64)> = s.points.iter().filter(|q| q.stable == Some(false)).map(|q| (q.f_hz, q.deflection)).collect();
+            if !unstable.is_empty() {
+                defl.series.push(Series::new(format!("type {} unstable", s.kind), unstable, Style::Markers, i));
+            }
+        }
+        plot::draw(path, &[defl, mass], 2, (620, 460))?;
+    }
+    if a.json {
+        let sw: Vec<serde_json::Value> = sweeps
+            .iter()
+            .map(|s| {
+                let (f, pk) = s.peak();
+                serde_json::json!({"type": s.kind.name(), "peak_deflection": pk, "peak_f_hz": f,
+                    "points": s.points.iter().map(|q| serde_json::json!({"f_hz": q.f_hz, "mass": q.mass, "deflection": q.deflection, "node": q.node, "stable": q.stable, "fold": q.fold})).collect::<Vec<_>>()})
+            })
+            .collect();
+        let tw: Vec<serde_json::Value> = twins.iter().map(|(x, y, d)| serde_json::json!({"a": x.name(), "b": y.name(), "max_rel_difference": d})).collect();
+        println!("{}", serde_json::json!({"amplitude": amplitude, "params": p, "harmonics": a.freq.harmonics, "sweeps": sw, "twins": tw, "lowest_peak": lowest.map(|k| k.name())}));
+        return Ok(());
+    }
+    println!("SDOF (SPEC 7) | A = {amplitude} m | m = {} kg, b = {} kg, k1 = {}, c1 = {}, k2 = {}, c2 = {:e} | H = {}", p.m, p.b, p.k1, p.c1, p.k2, p.c2, a.freq.harmonics);
+    for s in &sweeps {
+        let (f, pk) = s.peak();
+        let unstable = s.points.iter().filter(|q| q.stable == Some(false)).count();
+        let folds = s.points.iter().filter(|q| q.fold).count();
+        println!("  type {:<4} peak deflection {pk:.5e} m at {f:.3} Hz | {} points, {folds} folds, {unstable} unstable", s.kind, s.points.len());
+    }
+    for (x, y, d) in &twins {
+        println!("  type {x} vs type {y}: largest relative difference of the deflection {d:.2e} (same frequencies)");
+    }
+    if let Some(k) = lowest {
+        println!("  lowest resonance peak: type {k}");
+    }
+    Ok(())
+}

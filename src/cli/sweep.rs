@@ -1,0 +1,309 @@
+//! `half_car sweep`: harmonic frequency response of a half-car variant by harmonic balance and
+//! pseudo-arc-length continuation (SPEC 6), with Floquet stability and fold markers; or with
+//! `--compare` the three variants at 5, 15 and 35 m/s (the study's Fig. 6).
+
+use super::common::{self, PlantArgs};
+use crate::frequency_response::linear::{COORD_NAMES, COORD_UNITS};
+use crate::frequency_response::{self as fr, continuation::ContinuationOptions, HalfCarSweep, SweepOptions};
+use crate::metrics::Indicators;
+use crate::physics::{AbsorberKind, HalfCarParams};
+use crate::plot::{self, Chart, Series, Style};
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Options shared by the frequency-response subcommands.
+#[derive(Args, Debug, Clone)]
+pub struct FrequencyArgs {
+    /// Road (base) amplitude A, m [default: 0.04, or the params file's road.amplitude].
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Highest harmonic balanced: 1 uses the SPEC 6 closed forms, more uses AFT.
+    #[arg(long, default_value_t = 1)]
+    pub harmonics: u32,
+    /// Also balance the constant and even harmonics (zero on the symmetric branch; slower).
+    #[arg(long)]
+    pub all_harmonics: bool,
+    /// Largest continuation step (arc length in (Hz, coefficients / A)).
+    #[arg(long, default_value_t = 0.1)]
+    pub ds_max: f64,
+}
+
+impl FrequencyArgs {
+    pub fn options(&self, from: f64, to: f64, stability: bool) -> Result<SweepOptions> {
+        if !(self.ds_max.is_finite() && self.ds_max >= 1e-4 && self.ds_max <= 10.0) {
+            bail!("--ds-max {} must be in [1e-4, 10]", self.ds_max);
+        }
+        let continuation = ContinuationOptions { ds_max: self.ds_max, ds0: self.ds_max.min(0.02), ..Default::default() };
+        let o = SweepOptions { from, to, harmonics: self.harmonics, all_harmonics: self.all_harmonics, stability, continuation, ..Default::default() };
+        o.validate().map_err(|e| anyhow!(e))?;
+        Ok(o)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Half-car variant [default: ides, or the params file's absorber].
+    #[arg(long, value_parser = ["original", "ines", "ides"])]
+    pub variant: Option<String>,
+    /// ROS 2 parameter file (vehicle and absorber values); flags override it.
+    #[arg(long, value_name = "FILE.yaml")]
+    pub params: Option<PathBuf>,
+    /// Vehicle speed, m/s (sets the rear delay tau = (lf + lr)/v) [default: 15].
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.1)]
+    pub from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 20.0)]
+    pub to: f64,
+    #[command(flatten)]
+    pub freq: FrequencyArgs,
+    /// Skip the Floquet stability of each point (faster).
+    #[arg(long)]
+    pub no_stability: bool,
+    /// Write every point to a CSV file.
+    #[arg(long, value_name = "OUT.csv")]
+    pub csv: Option<PathBuf>,
+    /// Plot the response (.png or .svg).
+    #[arg(long, value_name = "OUT.png|svg")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Original, INES and IDES together at 5, 15 and 35 m/s (the study's Fig. 6).
+    #[arg(long)]
+    pub compare: bool,
+}
+
+/// Speeds of the study's Fig. 6.
+pub const COMPARE_SPEEDS: [f64; 3] = [5.0, 15.0, 35.0];
+
+/// Vehicle and absorber values of the params file for `variant`; other variants keep the
+/// file's vehicle and the SPEC 3 absorber defaults.
+pub fn load_params(params: &Option<PathBuf>, speed: Option<f64>, variant: Option<&str>) -> Result<(HalfCarParams, f64, f64)> {
+    let plant = PlantArgs { params: params.clone(), speed, road: None, seed: None, rate_hz: None };
+    let (settings, _) = common::load_settings(&plant, variant)?;
+    Ok((settings.params, settings.speed, settings.road.amplitude))
+}
+
+fn params_for(base: &HalfCarParams, kind: AbsorberKind) -> HalfCarParams {
+    if kind == base.kind {
+        *base
+    } else {
+        HalfCarParams { vehicle: base.vehicle, ..HalfCarParams::defaults(kind) }
+    }
+}
+
+/// Progress on stderr at every tenth of the range.
+pub fn progress_printer(label: String, from: f64, to: f64) -> impl FnMut(f64) + Send {
+    let mut next = 0.1;
+    move |f| {
+        let frac = (f - from) / (to - from);
+        if frac >= next {
+            eprintln!("{label}: {f:.3} Hz ({:.0} %)", 100.0 * frac.min(1.0));
+            while next <= frac {
+                next += 0.1;
+            }
+        }
+    }
+}
+
+fn amplitude_of(a: Option<f64>, file: f64) -> Result<f64> {
+    let a = a.unwrap_or(file);
+    if !(a.is_finite() && a > 0.0 && a <= 1.0) {
+        bail!("--amplitude {a} must be in (0, 1] m");
+    }
+    Ok(a)
+}
+
+pub fn run(a: &SweepArgs) -> Result<()> {
+    let variant = if a.compare { None } else { Some(a.variant.as_deref().unwrap_or("ides")) };
+    let (base, speed, file_amp) = load_params(&a.params, a.speed, variant)?;
+    let amplitude = amplitude_of(a.freq.amplitude, file_amp)?;
+    let opts = a.freq.options(a.from, a.to, !a.no_stability)?;
+    let started = std::time::Instant::now();
+    let sweeps: Vec<HalfCarSweep> = if a.compare {
+        let jobs: Vec<(AbsorberKind, f64)> =
+            COMPARE_SPEEDS.iter().flat_map(|&v| AbsorberKind::ALL.into_iter().map(move |k| (k, v))).collect();
+        let out: Vec<Result<HalfCarSweep>> = jobs
+            .par_iter()
+            .map(|&(k, v)| {
+                let s = fr::sweep_half_car(params_for(&base, k), v, amplitude, &opts, |_| {}).map_err(|e| anyhow!("{k} at {v} m/s: {e}"));
+                eprintln!("sweep: {k} at {v} m/s done");
+                s
+            })
+            .collect();
+        out.into_iter().collect::<Result<_>>()?
+    } else {
+        let label = format!("sweep {}", base.kind);
+        vec![fr::sweep_half_car(base, speed, amplitude, &opts, progress_printer(label, a.from, a.to)).map_err(|e| anyhow!("{e}"))?]
+    };
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &a.csv {
+        write_csv(path, &sweeps)?;
+    }
+    if let Some(path) = &a.plot {
+        if a.compare {
+            plot_compare(path, &sweeps)?;
+        } else {
+            plot_single(path, &sweeps[0])?;
+        }
+    }
+    if a.json {
+        let v: Vec<serde_json::Value> = sweeps.iter().map(sweep_json).collect();
+        let out = if a.compare { serde_json::json!({ "sweeps": v, "wall_s": wall }) } else { v[0].clone() };
+        println!("{out}");
+    } else {
+        for s in &sweeps {
+            print_summary(s);
+        }
+        eprintln!("({:.3} s wall)", wall);
+    }
+    Ok(())
+}
+
+/// One sweep as JSON: settings, points (first-harmonic amplitudes SI) and fold frequencies.
+pub fn sweep_json(s: &HalfCarSweep) -> serde_json::Value {
+    let n = s.points.first().map(|p| p.coords.len()).unwrap_or(0);
+    let points: Vec<serde_json::Value> = s
+        .points
+        .iter()
+        .map(|p| {
+            let coords: serde_json::Map<_, _> = COORD_NAMES[..n].iter().zip(&p.coords).map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
+            let ind: serde_json::Map<_, _> = Indicators::NAMES.iter().zip(p.indicators).map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect();
+            serde_json::json!({
+                "f_hz": p.f_hz, "coords": coords, "indicators": ind, "fold": p.fold,
+                "stable": p.stable, "max_multiplier": p.max_multiplier,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "variant": s.params.kind.name(), "speed": s.speed, "amplitude": s.amplitude,
+        "harmonics": s.harmonics, "method": s.method, "params": s.params,
+        "folds_hz": s.folds(), "points": points,
+    })
+}
+
+fn print_summary(s: &HalfCarSweep) {
+    let n = s.points.first().map(|p| p.coords.len()).unwrap_or(0);
+    let unstable = s.points.iter().filter(|p| p.stable == Some(false)).count();
+    println!(
+        "{} | {} m/s | A = {} m | {} | {} points, {} folds {:?} Hz, {} unstable",
+        s.params.kind, s.speed, s.amplitude, s.method, s.points.len(), s.folds().len(), s.folds(), unstable
+    );
+    println!("  peak first-harmonic amplitudes over the sweep:");
+    for (j, name) in COORD_NAMES[..n].iter().enumerate() {
+        let (f, v) = s.points.iter().fold((0.0, 0.0), |m, p| if p.coords[j] > m.1 { (p.f_hz, p.coords[j]) } else { m });
+        println!("    {name:<5} {v:>12.5e} {:<6} at {f:.3} Hz", COORD_UNITS[j]);
+    }
+    for (j, name) in Indicators::NAMES.iter().enumerate() {
+        let (f, v) = s.points.iter().fold((0.0, 0.0), |m, p| if p.indicators[j] > m.1 { (p.f_hz, p.indicators[j]) } else { m });
+        println!("    {name:<5} {v:>12.5e} {:<6} at {f:.3} Hz", Indicators::UNITS[j]);
+    }
+}
+
+fn write_csv(path: &Path, sweeps: &[HalfCarSweep]) -> Result<()> {
+    let mut out = String::from("variant,speed,amplitude,harmonics,f_hz");
+    for c in COORD_NAMES {
+        write!(out, ",{c}").ok();
+    }
+    for n in Indicators::NAMES {
+        write!(out, ",{n}").ok();
+    }
+    out.push_str(",stable,max_multiplier,fold\n");
+    for s in sweeps {
+        for p in &s.points {
+            write!(out, "{},{},{},{},{:.9e}", s.params.kind, s.speed, s.amplitude, s.harmonics, p.f_hz).ok();
+            for j in 0..COORD_NAMES.len() {
+                match p.coords.get(j) {
+                    Some(v) => write!(out, ",{v:.9e}").ok(),
+                    None => write!(out, ",").ok(),
+                };
+            }
+            for v in p.indicators {
+                write!(out, ",{v:.9e}").ok();
+            }
+            let st = p.stable.map(|b| if b { "1" } else { "0" }).unwrap_or("");
+            let mm = p.max_multiplier.map(|m| format!("{m:.6}")).unwrap_or_default();
+            writeln!(out, ",{st},{mm},{}", p.fold as u8).ok();
+        }
+    }
+    std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Series of one quantity along a sweep: the curve, plus hollow markers on unstable points
+/// and filled points at folds.
+pub fn curve_series(label: &str, pts: &[(f64, f64, Option<bool>, bool)], color: usize, style: Style) -> Vec<Series> {
+    let mut v = vec![Series::new(label, pts.iter().map(|p| (p.0, p.1)).collect(), style, color)];
+    let unstable: Vec<(f64, f64)> = pts.iter().filter(|p| p.2 == Some(false)).map(|p| (p.0, p.1)).collect();
+    if !unstable.is_empty() {
+        v.push(Series::new(format!("{label} unstable"), unstable, Style::Markers, color));
+    }
+    let folds: Vec<(f64, f64)> = pts.iter().filter(|p| p.3).map(|p| (p.0, p.1)).collect();
+    if !folds.is_empty() {
+        v.push(Series::new(format!("{label} fold"), folds, Style::Points, color));
+    }
+    v
+}
+
+fn indicator_title(j: usize) -> String {
+    let l = Indicators::LABELS[j];
+    format!("{}{}", l[..1].to_uppercase(), &l[1..])
+}
+
+fn plot_single(path: &Path, s: &HalfCarSweep) -> Result<()> {
+    let n = s.points.first().map(|p| p.coords.len()).unwrap_or(0);
+    let pts = |f: &dyn Fn(&fr::ResponsePoint) -> f64| -> Vec<(f64, f64, Option<bool>, bool)> {
+        s.points.iter().map(|p| (p.f_hz, f(p), p.stable, p.fold)).collect()
+    };
+    let title = format!("{} , v = {} m/s, A = {} m, H = {}", s.params.kind, s.speed, s.amplitude, s.harmonics);
+    let mut charts = Vec::new();
+    let mut body = Chart::new(format!("Body: {title}"), "frequency [Hz]", "amplitude [m, rad]");
+    body.log_y = true;
+    for j in 0..2 {
+        body.series.extend(curve_series(COORD_NAMES[j], &pts(&|p| p.coords[j]), j, Style::Line));
+    }
+    charts.push(body);
+    let mut wheels = Chart::new("Wheels and absorber nodes", "frequency [Hz]", "amplitude [m]");
+    wheels.log_y = true;
+    for j in 2..n {
+        wheels.series.extend(curve_series(COORD_NAMES[j], &pts(&|p| p.coords[j]), j, Style::Line));
+    }
+    charts.push(wheels);
+    for j in 0..6 {
+        let mut c = Chart::new(indicator_title(j), "frequency [Hz]", format!("{} [{}]", Indicators::NAMES[j].to_uppercase(), Indicators::UNITS[j]));
+        c.log_y = true;
+        c.series.extend(curve_series(s.params.kind.name(), &pts(&|p| p.indicators[j]), 0, Style::Line));
+        charts.push(c);
+    }
+    plot::draw(path, &charts, 4, (520, 400))
+}
+
+fn plot_compare(path: &Path, sweeps: &[HalfCarSweep]) -> Result<()> {
+    let style = |v: f64| match COMPARE_SPEEDS.iter().position(|&s| s == v) {
+        Some(0) => Style::Dotted,
+        Some(1) => Style::Line,
+        _ => Style::Dashed,
+    };
+    let charts: Vec<Chart> = (0..6)
+        .map(|j| {
+            let mut c = Chart::new(
+                format!("({}) {}", (b'a' + j as u8) as char, indicator_title(j)),
+                "frequency [Hz]",
+                format!("{} [{}]", Indicators::NAMES[j].to_uppercase(), Indicators::UNITS[j]),
+            );
+            c.log_y = true;
+            for s in sweeps {
+                let color = AbsorberKind::ALL.iter().position(|&k| k == s.params.kind).unwrap_or(0);
+                let pts: Vec<_> = s.points.iter().map(|p| (p.f_hz, p.indicators[j], p.stable, p.fold)).collect();
+                c.series.extend(curve_series(&format!("{} {} m/s", s.params.kind, s.speed), &pts, color, style(s.speed)));
+            }
+            c
+        })
+        .collect();
+    plot::draw(path, &charts, 3, (620, 460))
+}
