@@ -235,17 +235,38 @@ fn write_csv(path: &Path, sweeps: &[HalfCarSweep]) -> Result<()> {
     std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Series of one quantity along a sweep: the curve, plus hollow markers on unstable points
-/// and filled points at folds.
+/// Series of one quantity along a sweep: stable stretches in `style`, unstable stretches
+/// dashed (dotted if `style` is dashed), and filled points at folds.
 pub fn curve_series(label: &str, pts: &[(f64, f64, Option<bool>, bool)], color: usize, style: Style) -> Vec<Series> {
-    let mut v = vec![Series::new(label, pts.iter().map(|p| (p.0, p.1)).collect(), style, color)];
-    let unstable: Vec<(f64, f64)> = pts.iter().filter(|p| p.2 == Some(false)).map(|p| (p.0, p.1)).collect();
-    if !unstable.is_empty() {
-        v.push(Series::new(format!("{label} unstable"), unstable, Style::Markers, color));
+    let unstable_style = if style == Style::Dashed { Style::Dotted } else { Style::Dashed };
+    let mut v: Vec<Series> = Vec::new();
+    let (mut labelled_s, mut labelled_u) = (false, false);
+    let mut i = 0;
+    while i < pts.len() {
+        let bad = pts[i].2 == Some(false);
+        let mut j = i;
+        while j + 1 < pts.len() && (pts[j + 1].2 == Some(false)) == bad {
+            j += 1;
+        }
+        // Overlap one point so that consecutive stretches join.
+        let seg: Vec<(f64, f64)> = pts[i..=(j + 1).min(pts.len() - 1)].iter().map(|p| (p.0, p.1)).collect();
+        let name = match (bad, labelled_s, labelled_u) {
+            (false, false, _) => {
+                labelled_s = true;
+                label.to_string()
+            }
+            (true, _, false) => {
+                labelled_u = true;
+                format!("{label} (unstable)")
+            }
+            _ => String::new(),
+        };
+        v.push(Series::new(name, seg, if bad { unstable_style } else { style }, color));
+        i = j + 1;
     }
     let folds: Vec<(f64, f64)> = pts.iter().filter(|p| p.3).map(|p| (p.0, p.1)).collect();
     if !folds.is_empty() {
-        v.push(Series::new(format!("{label} fold"), folds, Style::Points, color));
+        v.push(Series::new(format!("{label} folds"), folds, Style::Points, color));
     }
     v
 }
@@ -260,7 +281,7 @@ fn plot_single(path: &Path, s: &HalfCarSweep) -> Result<()> {
     let pts = |f: &dyn Fn(&fr::ResponsePoint) -> f64| -> Vec<(f64, f64, Option<bool>, bool)> {
         s.points.iter().map(|p| (p.f_hz, f(p), p.stable, p.fold)).collect()
     };
-    let title = format!("{} , v = {} m/s, A = {} m, H = {}", s.params.kind, s.speed, s.amplitude, s.harmonics);
+    let title = format!("{}, v = {} m/s, A = {} m, H = {}", s.params.kind, s.speed, s.amplitude, s.harmonics);
     let mut charts = Vec::new();
     let mut body = Chart::new(format!("Body: {title}"), "frequency [Hz]", "amplitude [m, rad]");
     body.log_y = true;
