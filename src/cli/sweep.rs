@@ -27,7 +27,7 @@ pub struct FrequencyArgs {
     #[arg(long)]
     pub all_harmonics: bool,
     /// Largest continuation step (arc length in (Hz, coefficients / A)).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.2)]
     pub ds_max: f64,
 }
 

@@ -30,7 +30,7 @@ pub struct ContinuationOptions {
 
 impl Default for ContinuationOptions {
     fn default() -> Self {
-        ContinuationOptions { ds0: 0.02, ds_min: 1e-6, ds_max: 0.1, tol: 1e-10, max_newton: 8, max_turn: 0.3, max_points: 100_000 }
+        ContinuationOptions { ds0: 0.02, ds_min: 1e-6, ds_max: 0.2, tol: 1e-10, max_newton: 8, max_turn: 0.3, max_points: 100_000 }
     }
 }
 
@@ -88,7 +88,12 @@ fn tangent<P: Problem>(prob: &P, y: &[f64], p: f64, prev: &[f64]) -> Option<Vec<
     let mut r = vec![0.0; n];
     let mut j = vec![0.0; n * n];
     prob.jacobian(y, p, &mut r, &mut j);
-    let dp = jp(prob, y, p);
+    let dp = jp(prob, y, p, &r);
+    tangent_from(n, &j, &dp, prev)
+}
+
+/// Unit tangent from the Jacobian `[J dR/dp]` at a point.
+fn tangent_from(n: usize, j: &[f64], dp: &[f64], prev: &[f64]) -> Option<Vec<f64>> {
     // Bordered system [J dR/dp; prev^T] t = [0; 1].
     let m = DMatrix::from_fn(n + 1, n + 1, |a, b| {
         if a < n {
@@ -107,25 +112,27 @@ fn tangent<P: Problem>(prob: &P, y: &[f64], p: f64, prev: &[f64]) -> Option<Vec<
     Some(t.iter().map(|v| v / norm).collect())
 }
 
-/// dR/dp by central differences: the residual is exact, so this only shapes the predictor.
-fn jp<P: Problem>(prob: &P, y: &[f64], p: f64) -> Vec<f64> {
+/// dR/dp by a forward difference from the residual `r` at `(y, p)`. The residual itself is
+/// exact, so this column only shapes the predictor and Newton's rate, never the solution.
+fn jp<P: Problem>(prob: &P, y: &[f64], p: f64, r: &[f64]) -> Vec<f64> {
     let n = prob.dim();
-    let h = 1e-6 * p.abs().max(1.0);
-    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    let h = 1e-7 * p.abs().max(1.0);
+    let mut a = vec![0.0; n];
     prob.residual(y, p + h, &mut a);
-    prob.residual(y, p - h, &mut b);
-    a.iter().zip(&b).map(|(x, z)| (x - z) / (2.0 * h)).collect()
+    a.iter().zip(r).map(|(x, z)| (x - z) / h).collect()
 }
 
-/// Newton on the bordered system `[R(y, p); t . ((y, p) - z_pred)] = 0`. Returns `(y, p, iterations)`.
-fn correct<P: Problem>(prob: &P, pred: &[f64], t: &[f64], opts: &ContinuationOptions) -> Option<(Vec<f64>, f64, usize)> {
+/// Newton on the bordered system `[R(y, p); t . ((y, p) - z_pred)] = 0`. Returns `(y, p,
+/// iterations, new tangent)`; the tangent reuses the last Jacobian (taken one update before
+/// convergence, so within the Newton tolerance of the solution).
+fn correct<P: Problem>(prob: &P, pred: &[f64], t: &[f64], opts: &ContinuationOptions) -> Option<(Vec<f64>, f64, usize, Vec<f64>)> {
     let n = prob.dim();
     let mut z = pred.to_vec();
     let mut r = vec![0.0; n];
     let mut j = vec![0.0; n * n];
     for it in 0..opts.max_newton {
         prob.jacobian(&z[..n], z[n], &mut r, &mut j);
-        let dp = jp(prob, &z[..n], z[n]);
+        let dp = jp(prob, &z[..n], z[n], &r);
         let m = DMatrix::from_fn(n + 1, n + 1, |a, b| {
             if a < n {
                 if b < n { j[a * n + b] } else { dp[a] }
@@ -135,7 +142,8 @@ fn correct<P: Problem>(prob: &P, pred: &[f64], t: &[f64], opts: &ContinuationOpt
         });
         let arc: f64 = (0..=n).map(|k| t[k] * (z[k] - pred[k])).sum();
         let rhs = DVector::from_fn(n + 1, |a, _| if a < n { r[a] } else { arc });
-        let dz = m.lu().solve(&rhs)?;
+        let lu = m.lu();
+        let dz = lu.solve(&rhs)?;
         for k in 0..=n {
             z[k] -= dz[k];
         }
@@ -145,7 +153,15 @@ fn correct<P: Problem>(prob: &P, pred: &[f64], t: &[f64], opts: &ContinuationOpt
         if norm_inf(dz.as_slice()) < opts.tol * (1.0 + norm_inf(&z)) {
             let p = z[n];
             z.truncate(n);
-            return Some((z, p, it + 1));
+            // The bordered matrix [J dR/dp; t^T] is also the tangent system: reuse its LU.
+            let mut e = DVector::zeros(n + 1);
+            e[n] = 1.0;
+            let tn = lu.solve(&e)?;
+            let norm = tn.norm();
+            if !norm.is_finite() || norm == 0.0 {
+                return None;
+            }
+            return Some((z, p, it + 1, tn.iter().map(|v| v / norm).collect()));
         }
     }
     None
@@ -183,8 +199,7 @@ pub fn trace<P: Problem>(
             return Err(ContinuationError::TooManyPoints(out.len()));
         }
         let pred: Vec<f64> = (0..=n).map(|k| if k < n { y[k] } else { p } + ds * t[k]).collect();
-        let accepted = correct(prob, &pred, &t, opts).and_then(|(yn, pn, it)| {
-            let tn = tangent(prob, &yn, pn, &t)?;
+        let accepted = correct(prob, &pred, &t, opts).and_then(|(yn, pn, it, tn)| {
             let cos: f64 = tn.iter().zip(&t).map(|(a, b)| a * b).sum();
             (cos > opts.max_turn.cos()).then_some((yn, pn, it, tn))
         });

@@ -112,6 +112,9 @@ pub struct Hbm<S: HarmonicSystem> {
     w: Vec<f64>,
     /// Harmonic order of each basis function, as f64.
     order: Vec<f64>,
+    /// Projection of the basis derivatives, `pd[m*nb + j] = sum_n w[m, n] dphi[n, j]`: the
+    /// Jacobian block of a constant velocity coefficient (the projection of `phi` is the identity).
+    pd: Vec<f64>,
 }
 
 impl<S: HarmonicSystem> Hbm<S> {
@@ -135,7 +138,13 @@ impl<S: HarmonicSystem> Hbm<S> {
             }
         }
         let order = basis.funcs.iter().map(|&(k, _)| k as f64).collect();
-        Hbm { sys, basis, n_time, phi, dphi, w, order }
+        let mut pd = vec![0.0; nb * nb];
+        for m in 0..nb {
+            for j in 0..nb {
+                pd[m * nb + j] = (0..n_time).map(|n| w[m * n_time + n] * dphi[n * nb + j]).sum();
+            }
+        }
+        Hbm { sys, basis, n_time, phi, dphi, w, order, pd }
     }
 
     /// Positions and velocities at sample `n` from scaled coefficients `y`.
@@ -211,19 +220,38 @@ impl<S: HarmonicSystem> Problem for Hbm<S> {
         for i in 0..dim {
             jac[i * dim + i] = -(self.order[i % nb] * omega).powi(2);
         }
+        // Jacobians of the accelerations at every sample.
+        let nn = nc * nc;
+        let (mut jq, mut jv) = (vec![0.0; nt * nn], vec![0.0; nt * nn]);
         let (mut q, mut v) = (vec![0.0; nc], vec![0.0; nc]);
-        let (mut jq, mut jv) = (vec![0.0; nc * nc], vec![0.0; nc * nc]);
-        let mut g = vec![0.0; nb];
         for n in 0..nt {
             self.synth(y, omega, n, &mut q, &mut v);
-            self.sys.accel_jacobian(&q, &v, omega, 2.0 * PI * n as f64 / nt as f64, &mut jq, &mut jv);
-            let (ph, dph) = (&self.phi[n * nb..(n + 1) * nb], &self.dphi[n * nb..(n + 1) * nb]);
-            for c in 0..nc {
-                for d in 0..nc {
-                    let (a, b) = (jq[c * nc + d], jv[c * nc + d] * omega);
+            let th = 2.0 * PI * n as f64 / nt as f64;
+            self.sys.accel_jacobian(&q, &v, omega, th, &mut jq[n * nn..(n + 1) * nn], &mut jv[n * nn..(n + 1) * nn]);
+        }
+        let mut g = vec![0.0; nb];
+        for c in 0..nc {
+            for d in 0..nc {
+                let cd = c * nc + d;
+                let constant = (1..nt).all(|n| jq[n * nn + cd] == jq[cd] && jv[n * nn + cd] == jv[cd]);
+                if constant {
+                    // A constant coefficient (the linear part of the model): closed-form block.
+                    let (a, b) = (jq[cd], jv[cd] * omega);
                     if a == 0.0 && b == 0.0 {
                         continue;
                     }
+                    for m in 0..nb {
+                        let row = &mut jac[(c * nb + m) * dim + d * nb..(c * nb + m) * dim + d * nb + nb];
+                        row[m] -= a;
+                        for j in 0..nb {
+                            row[j] -= b * self.pd[m * nb + j];
+                        }
+                    }
+                    continue;
+                }
+                for n in 0..nt {
+                    let (a, b) = (jq[n * nn + cd], jv[n * nn + cd] * omega);
+                    let (ph, dph) = (&self.phi[n * nb..(n + 1) * nb], &self.dphi[n * nb..(n + 1) * nb]);
                     for j in 0..nb {
                         g[j] = a * ph[j] + b * dph[j];
                     }
