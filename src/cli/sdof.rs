@@ -126,14 +126,25 @@ pub fn run(a: &SdofArgs) -> Result<()> {
     for s in &sweeps {
         let (f, pk) = s.peak();
         let unstable = s.points.iter().filter(|q| q.stable == Some(false)).count();
+        let unknown = s.points.iter().filter(|q| q.stable.is_none()).count();
         let folds = s.points.iter().filter(|q| q.fold).count();
-        println!("  type {:<4} peak deflection {pk:.5e} m at {f:.3} Hz | {} points, {folds} folds, {unstable} unstable", s.kind, s.points.len());
+        println!(
+            "  type {:<4} peak deflection {pk:.5e} m at {f:.3} Hz | {} points, {folds} folds, {unstable} unstable, {unknown} without stability verdict",
+            s.kind,
+            s.points.len()
+        );
     }
     for (x, y, d) in &twins {
         println!("  type {x} vs type {y}: largest relative difference of the deflection {d:.2e} (same frequencies)");
     }
     if let Some(k) = lowest {
-        println!("  lowest resonance peak: type {k}");
+        let pk = |k: SdofType| sweeps.iter().find(|s| s.kind == k).map(|s| s.peak().1);
+        let tie = pk(k.series_twin()).zip(pk(k)).filter(|(t, p)| (t - p).abs() <= 1e-3 * p).map(|_| k.series_twin());
+        match tie {
+            // The sampled peaks of twins differ only by where the continuation put its points.
+            Some(t) => println!("  lowest resonance peak: type {k} = type {t} (peaks within 0.1 %, sampled on different points)"),
+            None => println!("  lowest resonance peak: type {k}"),
+        }
     }
     Ok(())
 }

@@ -191,9 +191,10 @@ pub fn sweep_json(s: &HalfCarSweep) -> serde_json::Value {
 fn print_summary(s: &HalfCarSweep) {
     let n = s.points.first().map(|p| p.coords.len()).unwrap_or(0);
     let unstable = s.points.iter().filter(|p| p.stable == Some(false)).count();
+    let unknown = s.points.iter().filter(|p| p.stable.is_none()).count();
     println!(
-        "{} | {} m/s | A = {} m | {} | {} points, {} folds {:?} Hz, {} unstable",
-        s.params.kind, s.speed, s.amplitude, s.method, s.points.len(), s.folds().len(), s.folds(), unstable
+        "{} | {} m/s | A = {} m | {} | {} points, {} folds {:?} Hz, {} unstable, {} without stability verdict",
+        s.params.kind, s.speed, s.amplitude, s.method, s.points.len(), s.folds().len(), s.folds(), unstable, unknown
     );
     println!("  peak first-harmonic amplitudes over the sweep:");
     for (j, name) in COORD_NAMES[..n].iter().enumerate() {

@@ -84,7 +84,8 @@ pub struct ResponsePoint {
     pub indicators: [f64; 6],
     /// A fold of the branch lies between the previous point and this one.
     pub fold: bool,
-    /// Floquet stability, when computed.
+    /// Floquet stability, when computed and the model's periodic orbit was found near the HBM
+    /// point (see `stability`); `None` otherwise.
     pub stable: Option<bool>,
     pub max_multiplier: Option<f64>,
     /// Harmonic coefficients divided by the amplitude, per coordinate and basis function.
@@ -311,8 +312,9 @@ fn stabilise(sys: &HalfCarHarmonic, sw: &mut HalfCarSweep) -> Result<(), SweepEr
         .collect();
     for (p, r) in sw.points.iter_mut().zip(res) {
         let fl = r?;
-        p.stable = Some(fl.stable);
-        p.max_multiplier = Some(fl.max_modulus);
+        // No periodic orbit of the model near the HBM point: stability unknown (None).
+        p.stable = fl.verified.then_some(fl.stable);
+        p.max_multiplier = fl.verified.then_some(fl.max_modulus);
     }
     Ok(())
 }

@@ -103,7 +103,7 @@ pub fn sweep(kind: SdofType, params: SdofParams, amplitude: f64, opts: &SweepOpt
     let branch = continuation::trace(&prob, &y0, opts.from, opts.to, &opts.continuation, |_| {})?;
     let mut points: Vec<SdofPoint> = branch.iter().map(|bp| point(&prob, bp)).collect();
     if opts.stability {
-        let res: Vec<Result<bool, SweepError>> = points
+        let res: Vec<Result<Option<bool>, SweepError>> = points
             .par_iter()
             .map(|p| {
                 let omega = 2.0 * PI * p.f_hz;
@@ -111,12 +111,12 @@ pub fn sweep(kind: SdofType, params: SdofParams, amplitude: f64, opts: &SweepOpt
                 let model = prob.sys.model;
                 let ode = model.harmonic(amplitude, omega);
                 stability::floquet(&ode, &[q[0], q[1], v[0], v[1]], 1.0 / p.f_hz, 4, amplitude)
-                    .map(|f| f.stable)
+                    .map(|f| f.verified.then_some(f.stable))
                     .map_err(|e| SweepError::Stability { f: p.f_hz, msg: e.to_string() })
             })
             .collect();
         for (p, r) in points.iter_mut().zip(res) {
-            p.stable = Some(r?);
+            p.stable = r?;
         }
     }
     Ok(SdofSweep { kind, points })
