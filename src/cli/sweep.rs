@@ -322,10 +322,19 @@ fn plot_compare(path: &Path, sweeps: &[HalfCarSweep]) -> Result<()> {
             for s in sweeps {
                 let color = AbsorberKind::ALL.iter().position(|&k| k == s.params.kind).unwrap_or(0);
                 let pts: Vec<_> = s.points.iter().map(|p| (p.f_hz, p.indicators[j], p.stable, p.fold)).collect();
-                c.series.extend(curve_series(&format!("{} {} m/s", s.params.kind, s.speed), &pts, color, style(s.speed)));
+                let mut series = curve_series(s.params.kind.name(), &pts, color, style(s.speed));
+                // One legend (first panel, variants named once); the speed is the line style.
+                for (k, se) in series.iter_mut().enumerate() {
+                    if j > 0 || s.speed != COMPARE_SPEEDS[1] || k > 0 {
+                        se.label.clear();
+                    }
+                }
+                c.series.extend(series);
             }
             c
         })
         .collect();
+    let mut charts = charts;
+    charts[0].title = format!("{} (dotted 5, solid 15, dashed 35 m/s)", charts[0].title);
     plot::draw(path, &charts, 3, (620, 460))
 }

@@ -159,6 +159,20 @@ impl<S: HarmonicSystem> Hbm<S> {
         }
     }
 
+    /// Coefficients `y` of basis `from` carried over to this basis (missing ones are zero).
+    pub fn lift(&self, from: &Basis, y: &[f64]) -> Vec<f64> {
+        let (nb, nf) = (self.basis.len(), from.len());
+        let mut out = vec![0.0; self.sys.n_coords() * nb];
+        for c in 0..self.sys.n_coords() {
+            for (m, f) in from.funcs.iter().enumerate() {
+                if let Some(k) = self.basis.funcs.iter().position(|g| g == f) {
+                    out[c * nb + k] = y[c * nf + m];
+                }
+            }
+        }
+        out
+    }
+
     /// Positions over one period at `n` uniform phases (for plots, peaks, initial states).
     pub fn time_series(&self, y: &[f64], f_hz: f64, n: usize) -> Vec<(Vec<f64>, Vec<f64>)> {
         let nb = self.basis.len();

@@ -239,10 +239,31 @@ fn point_from(prob: &HalfCarProblem, bp: &BranchPoint) -> ResponsePoint {
     ResponsePoint { f_hz: bp.p, coords, indicators, fold: bp.fold, stable: None, max_multiplier: None, coeffs: bp.y.clone() }
 }
 
-/// Floquet stability of a half-car harmonic solution.
+/// Harmonics used to place the orbit before Floquet shooting: with one harmonic the HBM state
+/// can be several % off the model's orbit, too far for shooting to converge on the strongly
+/// nonlinear IDES damper; seven bring it within ~1e-5 (see `validate-hbm`).
+pub const STABILITY_HARMONICS: u32 = 7;
+
+/// Re-solve a solution with at least [`STABILITY_HARMONICS`] odd harmonics at the same
+/// frequency (Newton from the lifted coefficients); on failure keep the given one.
+pub fn refine_for_stability<S: HarmonicSystem>(sys: S, basis: &Basis, y: &[f64], f_hz: f64) -> (Basis, Vec<f64>) {
+    if basis.kmax >= STABILITY_HARMONICS {
+        return (basis.clone(), y.to_vec());
+    }
+    let fine = Hbm::new(sys, Basis::new(STABILITY_HARMONICS, !basis.funcs.contains(&(0, false))));
+    let mut z = fine.lift(basis, y);
+    match continuation::solve_fixed(&fine, &mut z, f_hz, &ContinuationOptions::default()) {
+        Ok(_) => (fine.basis.clone(), z),
+        Err(_) => (basis.clone(), y.to_vec()),
+    }
+}
+
+/// Floquet stability of a half-car harmonic solution (refined first, see
+/// [`refine_for_stability`]).
 pub fn half_car_stability(sys: &HalfCarHarmonic, basis: &Basis, y: &[f64], f_hz: f64) -> Result<stability::Floquet, String> {
     let omega = 2.0 * PI * f_hz;
-    let (q, v) = state_at_zero(basis, y, sys.n_coords(), sys.amplitude, omega);
+    let (basis, y) = refine_for_stability(sys.clone(), basis, y, f_hz);
+    let (q, v) = state_at_zero(&basis, &y, sys.n_coords(), sys.amplitude, omega);
     let x0: [f64; N_STATES] = sys.state(&q, &v);
     let ode = sys.plant.driven_by(|t| sys.inputs(omega, omega * t));
     stability::floquet(&ode, &x0, 1.0 / f_hz, sys.plant.dof_states(), sys.amplitude).map_err(|e| e.to_string())

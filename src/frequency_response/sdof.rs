@@ -107,7 +107,8 @@ pub fn sweep(kind: SdofType, params: SdofParams, amplitude: f64, opts: &SweepOpt
             .par_iter()
             .map(|p| {
                 let omega = 2.0 * PI * p.f_hz;
-                let (q, v) = state_at_zero(&prob.basis, &p.coeffs, 2, amplitude, omega);
+                let (basis, y) = super::refine_for_stability(prob.sys, &prob.basis, &p.coeffs, p.f_hz);
+                let (q, v) = state_at_zero(&basis, &y, 2, amplitude, omega);
                 let model = prob.sys.model;
                 let ode = model.harmonic(amplitude, omega);
                 stability::floquet(&ode, &[q[0], q[1], v[0], v[1]], 1.0 / p.f_hz, 4, amplitude)
