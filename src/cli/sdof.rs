@@ -1,7 +1,7 @@
 //! `half_car sdof`: frequency sweeps of the four SDOF absorber configurations of SPEC 7 (the
 //! study's Fig. 2): which has the lowest resonance peak, and I = II, III = IV numerically.
 
-use super::sweep::FrequencyArgs;
+use super::sweep::{amplitude_of, FrequencyArgs, SweepOutputArgs};
 use crate::frequency_response::sdof::{self, SdofSweep};
 use crate::physics::sdof::{SdofParams, SdofType};
 use crate::plot::{self, Chart, Series, Style};
@@ -9,7 +9,6 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct SdofArgs {
@@ -42,15 +41,8 @@ pub struct SdofArgs {
     /// Nonlinear damper c2, N s/m^3.
     #[arg(long, default_value_t = 1e6)]
     pub c2: f64,
-    /// Skip the Floquet stability of each point.
-    #[arg(long)]
-    pub no_stability: bool,
-    #[arg(long, value_name = "OUT.csv")]
-    pub csv: Option<PathBuf>,
-    #[arg(long, value_name = "OUT.png|svg")]
-    pub plot: Option<PathBuf>,
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub out: SweepOutputArgs,
 }
 
 fn params(a: &SdofArgs) -> Result<SdofParams> {
@@ -70,8 +62,8 @@ pub fn run(a: &SdofArgs) -> Result<()> {
         vec![a.kind.parse().map_err(|e: String| anyhow!("--type: {e} or all"))?]
     };
     let p = params(a)?;
-    let amplitude = a.freq.amplitude.unwrap_or(0.08);
-    let opts = a.freq.options(a.from, a.to, !a.no_stability)?;
+    let amplitude = amplitude_of(a.freq.amplitude, 0.08)?;
+    let opts = a.freq.options(a.from, a.to, !a.out.no_stability)?;
     let sweeps: Vec<SdofSweep> = kinds
         .par_iter()
         .map(|&k| sdof::sweep(k, p, amplitude, &opts).map_err(|e| anyhow!("type {k}: {e}")))
@@ -84,7 +76,7 @@ pub fn run(a: &SdofArgs) -> Result<()> {
         .collect::<Result<_, _>>()
         .map_err(|e| anyhow!("{e}"))?;
     let lowest = sweeps.iter().min_by(|x, y| x.peak().1.total_cmp(&y.peak().1)).map(|s| s.kind);
-    if let Some(path) = &a.csv {
+    if let Some(path) = &a.out.csv {
         let mut out = String::from("type,f_hz,mass,deflection,node,stable,fold\n");
         for s in &sweeps {
             for q in &s.points {
@@ -94,7 +86,7 @@ pub fn run(a: &SdofArgs) -> Result<()> {
         }
         std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))?;
     }
-    if let Some(path) = &a.plot {
+    if let Some(path) = &a.out.plot {
         let styles = [Style::Line, Style::Dashed, Style::Line, Style::Dashed];
         let mut defl = Chart::new(format!("Suspension deflection |z - z1|, A = {amplitude} m"), "frequency [Hz]", "first-harmonic amplitude [m]");
         let mut mass = Chart::new("Mass displacement |z|", "frequency [Hz]", "first-harmonic amplitude [m]");
@@ -109,7 +101,7 @@ pub fn run(a: &SdofArgs) -> Result<()> {
         }
         plot::draw(path, &[defl, mass], 2, (620, 460))?;
     }
-    if a.json {
+    if a.out.json {
         let sw: Vec<serde_json::Value> = sweeps
             .iter()
             .map(|s| {

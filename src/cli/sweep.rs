@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 /// Options shared by the frequency-response subcommands.
 #[derive(Args, Debug, Clone)]
 pub struct FrequencyArgs {
-    /// Road (base) amplitude A, m [default: 0.04, or the params file's road.amplitude].
+    /// Road (base) amplitude A, m [sweep: 0.04 or the params file's road.amplitude; sdof: 0.08].
     #[arg(long)]
     pub amplitude: Option<f64>,
     /// Highest harmonic balanced: 1 uses the SPEC 6 closed forms, more uses AFT.
@@ -43,8 +43,9 @@ impl FrequencyArgs {
     }
 }
 
-#[derive(Args, Debug)]
-pub struct SweepArgs {
+/// Which half-car: variant, parameter file, speed.
+#[derive(Args, Debug, Clone)]
+pub struct VehicleArgs {
     /// Half-car variant [default: ides, or the params file's absorber].
     #[arg(long, value_parser = ["original", "ines", "ides"])]
     pub variant: Option<String>,
@@ -54,14 +55,11 @@ pub struct SweepArgs {
     /// Vehicle speed, m/s (sets the rear delay tau = (lf + lr)/v) [default: 15].
     #[arg(long)]
     pub speed: Option<f64>,
-    /// Lowest frequency, Hz.
-    #[arg(long, default_value_t = 0.1)]
-    pub from: f64,
-    /// Highest frequency, Hz.
-    #[arg(long, default_value_t = 20.0)]
-    pub to: f64,
-    #[command(flatten)]
-    pub freq: FrequencyArgs,
+}
+
+/// Outputs of a sweep.
+#[derive(Args, Debug, Clone)]
+pub struct SweepOutputArgs {
     /// Skip the Floquet stability of each point (faster).
     #[arg(long)]
     pub no_stability: bool,
@@ -74,6 +72,22 @@ pub struct SweepArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub vehicle: VehicleArgs,
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.1)]
+    pub from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 20.0)]
+    pub to: f64,
+    #[command(flatten)]
+    pub freq: FrequencyArgs,
+    #[command(flatten)]
+    pub out: SweepOutputArgs,
     /// Original, INES and IDES together at 5, 15 and 35 m/s (the study's Fig. 6).
     #[arg(long)]
     pub compare: bool,
@@ -84,8 +98,8 @@ pub const COMPARE_SPEEDS: [f64; 3] = [5.0, 15.0, 35.0];
 
 /// Vehicle and absorber values of the params file for `variant`; other variants keep the
 /// file's vehicle and the SPEC 3 absorber defaults.
-pub fn load_params(params: &Option<PathBuf>, speed: Option<f64>, variant: Option<&str>) -> Result<(HalfCarParams, f64, f64)> {
-    let plant = PlantArgs { params: params.clone(), speed, road: None, seed: None, rate_hz: None };
+pub fn load_params(v: &VehicleArgs, variant: Option<&str>) -> Result<(HalfCarParams, f64, f64)> {
+    let plant = PlantArgs { params: v.params.clone(), speed: v.speed, road: None, seed: None, rate_hz: None };
     let (settings, _) = common::load_settings(&plant, variant)?;
     Ok((settings.params, settings.speed, settings.road.amplitude))
 }
@@ -112,7 +126,7 @@ pub fn progress_printer(label: String, from: f64, to: f64) -> impl FnMut(f64) + 
     }
 }
 
-fn amplitude_of(a: Option<f64>, file: f64) -> Result<f64> {
+pub fn amplitude_of(a: Option<f64>, file: f64) -> Result<f64> {
     let a = a.unwrap_or(file);
     if !(a.is_finite() && a > 0.0 && a <= 1.0) {
         bail!("--amplitude {a} must be in (0, 1] m");
@@ -121,10 +135,10 @@ fn amplitude_of(a: Option<f64>, file: f64) -> Result<f64> {
 }
 
 pub fn run(a: &SweepArgs) -> Result<()> {
-    let variant = if a.compare { None } else { Some(a.variant.as_deref().unwrap_or("ides")) };
-    let (base, speed, file_amp) = load_params(&a.params, a.speed, variant)?;
+    let variant = if a.compare { None } else { Some(a.vehicle.variant.as_deref().unwrap_or("ides")) };
+    let (base, speed, file_amp) = load_params(&a.vehicle, variant)?;
     let amplitude = amplitude_of(a.freq.amplitude, file_amp)?;
-    let opts = a.freq.options(a.from, a.to, !a.no_stability)?;
+    let opts = a.freq.options(a.from, a.to, !a.out.no_stability)?;
     let started = std::time::Instant::now();
     let sweeps: Vec<HalfCarSweep> = if a.compare {
         let jobs: Vec<(AbsorberKind, f64)> =
@@ -143,17 +157,17 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         vec![fr::sweep_half_car(base, speed, amplitude, &opts, progress_printer(label, a.from, a.to)).map_err(|e| anyhow!("{e}"))?]
     };
     let wall = started.elapsed().as_secs_f64();
-    if let Some(path) = &a.csv {
+    if let Some(path) = &a.out.csv {
         write_csv(path, &sweeps)?;
     }
-    if let Some(path) = &a.plot {
+    if let Some(path) = &a.out.plot {
         if a.compare {
             plot_compare(path, &sweeps)?;
         } else {
             plot_single(path, &sweeps[0])?;
         }
     }
-    if a.json {
+    if a.out.json {
         let v: Vec<serde_json::Value> = sweeps.iter().map(sweep_json).collect();
         let out = if a.compare { serde_json::json!({ "sweeps": v, "wall_s": wall }) } else { v[0].clone() };
         println!("{out}");

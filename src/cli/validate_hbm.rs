@@ -2,7 +2,7 @@
 //! frequencies, with the relative discrepancy of every first-harmonic amplitude (the study's
 //! Fig. 5 check).
 
-use super::sweep::load_params;
+use super::sweep::{amplitude_of, load_params, VehicleArgs};
 use crate::frequency_response::hbm::{Basis, HalfCarHarmonic};
 use crate::frequency_response::linear::COORD_NAMES;
 use crate::frequency_response::{self as fr, reference};
@@ -16,14 +16,8 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
-    /// Half-car variant [default: ides, or the params file's absorber].
-    #[arg(long, value_parser = ["original", "ines", "ides"])]
-    pub variant: Option<String>,
-    #[arg(long, value_name = "FILE.yaml")]
-    pub params: Option<PathBuf>,
-    /// Vehicle speed, m/s [default: 15].
-    #[arg(long)]
-    pub speed: Option<f64>,
+    #[command(flatten)]
+    pub vehicle: VehicleArgs,
     /// Frequencies to check, Hz, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "0.5,1,1.5,2,3,4,6,8,10,12,15,20")]
     pub freqs: Vec<f64>,
@@ -48,11 +42,8 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 pub fn run(a: &ValidateArgs) -> Result<()> {
-    let (params, speed, file_amp) = load_params(&a.params, a.speed, Some(a.variant.as_deref().unwrap_or("ides")))?;
-    let amplitude = a.amplitude.unwrap_or(file_amp);
-    if !(amplitude.is_finite() && amplitude > 0.0 && amplitude <= 1.0) {
-        bail!("--amplitude {amplitude} must be in (0, 1] m");
-    }
+    let (params, speed, file_amp) = load_params(&a.vehicle, Some(a.vehicle.variant.as_deref().unwrap_or("ides")))?;
+    let amplitude = amplitude_of(a.amplitude, file_amp)?;
     if a.freqs.is_empty() || a.freqs.iter().any(|f| !(f.is_finite() && *f >= 0.1 && *f <= 200.0)) {
         bail!("--freqs must list frequencies in [0.1, 200] Hz, e.g. 0.5,1,2,10");
     }
