@@ -30,6 +30,10 @@ pub struct ValidateArgs {
     /// Longest simulated time per frequency before giving up on a steady state, s.
     #[arg(long, default_value_t = 3000.0)]
     pub max_time: f64,
+    /// Start each time-domain run at rest instead of at the first-harmonic solution (the
+    /// start only changes how long the transient lasts, not the steady state).
+    #[arg(long)]
+    pub from_rest: bool,
     /// Plot HBM curves with the time-domain points (.png or .svg).
     #[arg(long, value_name = "OUT.png|svg")]
     pub plot: Option<PathBuf>,
@@ -61,7 +65,9 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
         .par_iter()
         .zip(&h1)
         .map(|(&f, (_, _, y1))| {
-            let r = reference::steady_state(&sys, (&basis1, y1), f, a.max_time);
+            let rest = vec![0.0; y1.len()];
+            let start: &[f64] = if a.from_rest { &rest } else { y1 };
+            let r = reference::steady_state(&sys, (&basis1, start), f, a.max_time);
             eprintln!("validate-hbm: {f} Hz done");
             r
         })
