@@ -18,6 +18,8 @@ use std::f64::consts::PI;
 pub const STEPS_PER_PERIOD: usize = 256;
 /// Relative size of the remaining transient at which the response counts as periodic.
 pub const SETTLE_TOL: f64 = 1e-8;
+/// Relative period-to-period change that is rounding, not transient.
+const ROUNDING_FLOOR: f64 = 1e-11;
 
 /// Steady state of the half-car found by time integration.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,7 +81,9 @@ pub fn steady_state(
             if let Some(pc) = prev_change {
                 // Geometric tail of a decaying transient: remaining ~ change * rho / (1 - rho).
                 let rho = (change / pc.max(1e-300)).min(0.999_999);
-                let remaining = if change == 0.0 { 0.0 } else { change * rho / (1.0 - rho) };
+                // Below ROUNDING_FLOOR the period-to-period change is rounding noise, whose ratio
+                // says nothing about a transient.
+                let remaining = if change < ROUNDING_FLOOR { 0.0 } else { change * rho / (1.0 - rho) };
                 settled = if remaining < SETTLE_TOL && change < SETTLE_TOL { settled + 1 } else { 0 };
                 if settled >= 5 {
                     let (coords, indicators) = first_harmonic_amplitudes(sys, &c, &s, omega);
