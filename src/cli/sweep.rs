@@ -206,9 +206,14 @@ fn print_summary(s: &HalfCarSweep) {
     let n = s.points.first().map(|p| p.coords.len()).unwrap_or(0);
     let unstable = s.points.iter().filter(|p| p.stable == Some(false)).count();
     let unknown = s.points.iter().filter(|p| p.stable.is_none()).count();
+    let verdict = if s.points.iter().all(|p| p.max_multiplier.is_none() && p.stable.is_none()) && unknown == s.points.len() {
+        "stability not computed or without verdict everywhere".to_string()
+    } else {
+        format!("{unstable} unstable, {unknown} without stability verdict")
+    };
     println!(
-        "{} | {} m/s | A = {} m | {} | {} points, {} folds {:?} Hz, {} unstable, {} without stability verdict",
-        s.params.kind, s.speed, s.amplitude, s.method, s.points.len(), s.folds().len(), s.folds(), unstable, unknown
+        "{} | {} m/s | A = {} m | {} | {} points, {} folds {:?} Hz, {verdict}",
+        s.params.kind, s.speed, s.amplitude, s.method, s.points.len(), s.folds().len(), s.folds()
     );
     println!("  peak first-harmonic amplitudes over the sweep:");
     for (j, name) in COORD_NAMES[..n].iter().enumerate() {
