@@ -147,6 +147,19 @@ impl<S: HarmonicSystem> Hbm<S> {
         Hbm { sys, basis, n_time, phi, dphi, w, order, pd }
     }
 
+    /// Samples the projections run over, and the weight factor. With odd harmonics only, the
+    /// synthesised motion satisfies `q(t + T/2) = -q(t)`; the model being odd (see
+    /// [`Basis::new`]), the accelerations flip sign and their Jacobians repeat over the second
+    /// half period, so each projection over the full period is twice that over the first half
+    /// (`n_time` is even).
+    fn samples(&self) -> (usize, f64) {
+        if self.basis.funcs.iter().all(|&(k, _)| k % 2 == 1) {
+            (self.n_time / 2, 2.0)
+        } else {
+            (self.n_time, 1.0)
+        }
+    }
+
     /// Positions and velocities at sample `n` from scaled coefficients `y`.
     fn synth(&self, y: &[f64], omega: f64, n: usize, q: &mut [f64], v: &mut [f64]) {
         let nb = self.basis.len();
@@ -213,11 +226,12 @@ impl<S: HarmonicSystem> Problem for Hbm<S> {
             }
         }
         let (mut q, mut v, mut a) = (vec![0.0; nc], vec![0.0; nc], vec![0.0; nc]);
-        for n in 0..nt {
+        let (ns, sym) = self.samples();
+        for n in 0..ns {
             self.synth(y, omega, n, &mut q, &mut v);
             self.sys.accel(&q, &v, omega, 2.0 * PI * n as f64 / nt as f64, &mut a);
             for c in 0..nc {
-                let ac = a[c] * inv;
+                let ac = sym * a[c] * inv;
                 for m in 0..nb {
                     r[c * nb + m] -= self.w[m * nt + n] * ac;
                 }
@@ -238,7 +252,8 @@ impl<S: HarmonicSystem> Problem for Hbm<S> {
         let nn = nc * nc;
         let (mut jq, mut jv) = (vec![0.0; nt * nn], vec![0.0; nt * nn]);
         let (mut q, mut v) = (vec![0.0; nc], vec![0.0; nc]);
-        for n in 0..nt {
+        let (ns, sym) = self.samples();
+        for n in 0..ns {
             self.synth(y, omega, n, &mut q, &mut v);
             let th = 2.0 * PI * n as f64 / nt as f64;
             self.sys.accel_jacobian(&q, &v, omega, th, &mut jq[n * nn..(n + 1) * nn], &mut jv[n * nn..(n + 1) * nn]);
@@ -247,7 +262,7 @@ impl<S: HarmonicSystem> Problem for Hbm<S> {
         for c in 0..nc {
             for d in 0..nc {
                 let cd = c * nc + d;
-                let constant = (1..nt).all(|n| jq[n * nn + cd] == jq[cd] && jv[n * nn + cd] == jv[cd]);
+                let constant = (1..ns).all(|n| jq[n * nn + cd] == jq[cd] && jv[n * nn + cd] == jv[cd]);
                 if constant {
                     // A constant coefficient (the linear part of the model): closed-form block.
                     let (a, b) = (jq[cd], jv[cd] * omega);
@@ -263,8 +278,8 @@ impl<S: HarmonicSystem> Problem for Hbm<S> {
                     }
                     continue;
                 }
-                for n in 0..nt {
-                    let (a, b) = (jq[n * nn + cd], jv[n * nn + cd] * omega);
+                for n in 0..ns {
+                    let (a, b) = (sym * jq[n * nn + cd], sym * jv[n * nn + cd] * omega);
                     let (ph, dph) = (&self.phi[n * nb..(n + 1) * nb], &self.dphi[n * nb..(n + 1) * nb]);
                     for j in 0..nb {
                         g[j] = a * ph[j] + b * dph[j];
