@@ -235,3 +235,46 @@ pub fn trace<P: Problem>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `y^3 - y - p = 0`: an S-curve with folds at `p = -+2/(3 sqrt 3)`, `y = +-1/sqrt 3`.
+    struct Cubic;
+    impl Problem for Cubic {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn residual(&self, y: &[f64], p: f64, r: &mut [f64]) {
+            r[0] = y[0].powi(3) - y[0] - p;
+        }
+        fn jacobian(&self, y: &[f64], p: f64, r: &mut [f64], j: &mut [f64]) {
+            self.residual(y, p, r);
+            j[0] = 3.0 * y[0] * y[0] - 1.0;
+        }
+    }
+
+    #[test]
+    fn traces_an_s_curve_through_both_folds_to_the_far_bound() {
+        let opts = ContinuationOptions { ds_max: 0.05, ..Default::default() };
+        let b = trace(&Cubic, &[-1.3], -1.0, 1.0, &opts, |_| {}).unwrap();
+        let fold_p = 2.0 / (3.0 * 3f64.sqrt());
+        let folds: Vec<&BranchPoint> = b.iter().filter(|p| p.fold).collect();
+        assert_eq!(folds.len(), 2);
+        // Each fold is flagged on the first point past the turn: within one step of it.
+        assert!((folds[0].p - fold_p).abs() < 0.05 && (folds[1].p + fold_p).abs() < 0.05, "{:?}", folds.iter().map(|p| p.p).collect::<Vec<_>>());
+        let last = b.last().unwrap();
+        assert_eq!(last.p, 1.0);
+        // Real root of y^3 - y - 1 = 0 (the plastic number).
+        assert!((last.y[0] - 1.324_717_957_244_746).abs() < 1e-9);
+        for p in &b {
+            assert!((p.y[0].powi(3) - p.y[0] - p.p).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn refuses_an_empty_range() {
+        assert!(matches!(trace(&Cubic, &[0.0], 1.0, 1.0, &ContinuationOptions::default(), |_| {}), Err(ContinuationError::BadInput(_))));
+    }
+}
