@@ -291,6 +291,15 @@ pub fn curve_series(label: &str, pts: &[(f64, f64, Option<bool>, bool)], color: 
     v
 }
 
+/// Log amplitude axis only when the data spans more than a decade and a half (otherwise a
+/// log axis shows no tick labels at all).
+pub fn auto_log(mut c: Chart) -> Chart {
+    let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).filter(|y| y.is_finite() && *y > 0.0);
+    let (lo, hi) = ys.fold((f64::MAX, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+    c.log_y = hi > 30.0 * lo;
+    c
+}
+
 fn indicator_title(j: usize) -> String {
     let l = Indicators::LABELS[j];
     format!("{}{}", l[..1].to_uppercase(), &l[1..])
@@ -308,18 +317,18 @@ fn plot_single(path: &Path, s: &HalfCarSweep) -> Result<()> {
     for j in 0..2 {
         body.series.extend(curve_series(COORD_NAMES[j], &pts(&|p| p.coords[j]), j, Style::Line));
     }
-    charts.push(body);
+    charts.push(auto_log(body));
     let mut wheels = Chart::new("Wheels and absorber nodes", "frequency [Hz]", "amplitude [m]");
     wheels.log_y = true;
     for j in 2..n {
         wheels.series.extend(curve_series(COORD_NAMES[j], &pts(&|p| p.coords[j]), j, Style::Line));
     }
-    charts.push(wheels);
+    charts.push(auto_log(wheels));
     for j in 0..6 {
         let mut c = Chart::new(indicator_title(j), "frequency [Hz]", format!("{} [{}]", Indicators::NAMES[j].to_uppercase(), Indicators::UNITS[j]));
         c.log_y = true;
         c.series.extend(curve_series(s.params.kind.name(), &pts(&|p| p.indicators[j]), 0, Style::Line));
-        charts.push(c);
+        charts.push(auto_log(c));
     }
     plot::draw(path, &charts, 4, (520, 400))
 }
@@ -350,7 +359,7 @@ fn plot_compare(path: &Path, sweeps: &[HalfCarSweep]) -> Result<()> {
                 }
                 c.series.extend(series);
             }
-            c
+            auto_log(c)
         })
         .collect();
     let mut charts = charts;

@@ -2,7 +2,7 @@
 //! frequencies, with the relative discrepancy of every first-harmonic amplitude (the study's
 //! Fig. 5 check).
 
-use super::sweep::{amplitude_of, load_params, VehicleArgs};
+use super::sweep::{amplitude_of, auto_log, load_params, VehicleArgs};
 use crate::frequency_response::hbm::{Basis, HalfCarHarmonic};
 use crate::frequency_response::linear::COORD_NAMES;
 use crate::frequency_response::{self as fr, reference};
@@ -140,10 +140,11 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
         let sw = fr::sweep_half_car(params, speed, amplitude, &opts, |_| {}).map_err(|e| anyhow!("{e}"))?;
         let charts: Vec<Chart> = (0..nc)
             .map(|j| {
-                let mut c = Chart::new(format!("{} , {} m/s", COORD_NAMES[j], speed), "frequency [Hz]", "first-harmonic amplitude [m, rad]");
-                c.log_y = true;
-                c.with(Series::new(format!("HBM H = {}", a.harmonics), sw.points.iter().map(|p| (p.f_hz, p.coords[j])).collect(), Style::Line, 0))
-                    .with(Series::new("time domain", rows.iter().map(|r| (r.0, r.1[j])).collect(), Style::Markers, 1))
+                let unit = crate::frequency_response::linear::COORD_UNITS[j];
+                let title = format!("{}, {} m/s, A = {amplitude} m", COORD_NAMES[j], speed);
+                let c = Chart::new(title, "frequency [Hz]", format!("first-harmonic amplitude [{unit}]"));
+                auto_log(c.with(Series::new(format!("HBM H = {}", a.harmonics), sw.points.iter().map(|p| (p.f_hz, p.coords[j])).collect(), Style::Line, 0))
+                    .with(Series::new("time domain", rows.iter().map(|r| (r.0, r.1[j])).collect(), Style::Markers, 1)))
             })
             .collect();
         plot::draw(path, &charts, 3, (520, 400))?;
