@@ -291,9 +291,20 @@ pub fn curve_series(label: &str, pts: &[(f64, f64, Option<bool>, bool)], color: 
     v
 }
 
-/// Log amplitude axis only when the data spans more than a decade and a half (otherwise a
+/// Shared legend entries; log amplitude axis only when the data spans more than a decade and a half (otherwise a
 /// log axis shows no tick labels at all).
 pub fn auto_log(mut c: Chart) -> Chart {
+    // One legend entry for all unstable stretches and one for all folds of the chart.
+    let (mut seen_u, mut seen_f) = (false, false);
+    for se in c.series.iter_mut() {
+        if se.label.ends_with(" (unstable)") {
+            se.label = if seen_u { String::new() } else { "unstable (dashed)".into() };
+            seen_u = true;
+        } else if se.label.ends_with(" folds") {
+            se.label = if seen_f { String::new() } else { "folds".into() };
+            seen_f = true;
+        }
+    }
     let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).filter(|y| y.is_finite() && *y > 0.0);
     let (lo, hi) = ys.fold((f64::MAX, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
     c.log_y = hi > 30.0 * lo;
