@@ -154,7 +154,13 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         out.into_iter().collect::<Result<_>>()?
     } else {
         let label = format!("sweep {}", base.kind);
-        vec![fr::sweep_half_car(base, speed, amplitude, &opts, progress_printer(label, a.from, a.to)).map_err(|e| anyhow!("{e}"))?]
+        let trace_only = SweepOptions { stability: false, ..opts.clone() };
+        let mut sw = fr::sweep_half_car(base, speed, amplitude, &trace_only, progress_printer(label, a.from, a.to)).map_err(|e| anyhow!("{e}"))?;
+        if opts.stability {
+            eprintln!("sweep {}: Floquet stability of {} points (--no-stability skips it) ...", base.kind, sw.points.len());
+            fr::add_stability(&mut sw).map_err(|e| anyhow!("{e}"))?;
+        }
+        vec![sw]
     };
     let wall = started.elapsed().as_secs_f64();
     if let Some(path) = &a.out.csv {

@@ -324,6 +324,12 @@ pub fn sweep_half_car(
     Ok(sw)
 }
 
+/// Add the Floquet stability of every point to a sweep computed without it.
+pub fn add_stability(sw: &mut HalfCarSweep) -> Result<(), SweepError> {
+    let sys = HalfCarHarmonic::new(HalfCar::new(sw.params), sw.amplitude, sw.speed);
+    stabilise(&sys, sw)
+}
+
 fn stabilise(sys: &HalfCarHarmonic, sw: &mut HalfCarSweep) -> Result<(), SweepError> {
     let basis = sw.basis.clone();
     let res: Vec<Result<stability::Floquet, SweepError>> = sw
