@@ -47,6 +47,14 @@ pub fn default_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// The loop's publishers: the same QoS, but a write never waits. A reliable reader that falls
+/// so far behind that the writer's send window is full (e.g. rclpy against a plant running
+/// 1000x real time) loses that sample, counted in /diagnostics `publish_errors`, instead of
+/// stalling the integration for up to 100 ms per write (ros2-client's default `WhenFull`).
+pub fn loop_qos() -> QosProfile {
+    default_qos().reliability_reliable(WhenFull::Fail)
+}
+
 /// `/parameter_events` as rclcpp offers it: reliable, keep-last 1000.
 fn parameter_events_qos() -> QosProfile {
     default_qos().history(History::KeepLast { depth: 1000 })
@@ -342,10 +350,10 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     let pe = |e| anyhow!("cannot create publisher: {e:?}");
     let se = |e| anyhow!("cannot create subscription: {e:?}");
     let io = DdsIo {
-        metrics: node.create_publisher(&t_metrics, None).map_err(pe)?,
-        state: node.create_publisher(&t_state, None).map_err(pe)?,
-        clock: node.create_publisher(&t_clock, None).map_err(pe)?,
-        diagnostics: node.create_publisher(&t_diag, None).map_err(pe)?,
+        metrics: node.create_publisher(&t_metrics, Some(loop_qos())).map_err(pe)?,
+        state: node.create_publisher(&t_state, Some(loop_qos())).map_err(pe)?,
+        clock: node.create_publisher(&t_clock, Some(loop_qos())).map_err(pe)?,
+        diagnostics: node.create_publisher(&t_diag, Some(loop_qos())).map_err(pe)?,
         road: node.create_subscription(&t_road, None).map_err(se)?,
         actuator: node.create_subscription(&t_act, None).map_err(se)?,
         names: names.clone(),

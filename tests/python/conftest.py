@@ -16,17 +16,19 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 NODE_BIN = ROOT / "target" / "release" / "half_car_node"
 
-if not os.path.exists("/proc/self/ns/net") or os.environ.get("HALF_CAR_NETNS") != "1":
-    # Guard: refuse to open DDS sockets outside the private namespace.
-    pytest.exit("run the node tests through tests/run.sh (inside tests/netns.sh)", returncode=3)
 
-import rclpy  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy  # noqa: E402
+
+def _require_netns():
+    # Guard: never open DDS sockets outside the private namespace (the batch tests that share
+    # this conftest need no DDS and run anywhere).
+    if os.environ.get("HALF_CAR_NETNS") != "1":
+        pytest.exit("the node tests speak DDS: run them through tests/run.sh (inside tests/netns.sh)", returncode=3)
 
 
 @pytest.fixture(scope="session")
 def ros():
+    _require_netns()
+    import rclpy
     rclpy.init()
     node = rclpy.create_node("half_car_test_probe")
     yield node
@@ -36,6 +38,7 @@ def ros():
 
 def spin_for(node, seconds, until=None):
     """Spin `node` for `seconds` of wall time, or until `until()` is true; returns until()'s last value."""
+    import rclpy
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.01)
@@ -94,6 +97,7 @@ def start_node(ros, tmp_path):
 
 
 def reliable(depth=10):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
     return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=depth)
 
 
@@ -137,6 +141,7 @@ def stamp_s(stamp):
 
 def call(probe, srv_type, name, request, timeout=10.0):
     """Call a service synchronously from the probe node."""
+    import rclpy
     client = probe.create_client(srv_type, name)
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"service {name} not available"
