@@ -401,22 +401,14 @@ impl<I: PlantIo> PlantLoop<I> {
             rear_dynamic_tire_load_rms: r.dtlr,
             rms_window: self.window.len() as f64 * self.sim.dt(),
         };
-        let x = &s.state;
+        // The state vector in its layout order (SPEC 2; checked at compile time below).
+        let [body_z, body_pitch, front_wheel_z, rear_wheel_z, body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_z, rear_node_z, front_node_vz, rear_node_vz] =
+            s.state;
         let st = State {
             header,
             absorber,
-            body_z: x[Ix::ZS],
-            body_pitch: x[Ix::PHI],
-            front_wheel_z: x[Ix::ZUF],
-            rear_wheel_z: x[Ix::ZUR],
-            front_node_z: x[Ix::ZBF],
-            rear_node_z: x[Ix::ZBR],
-            body_vz: x[Ix::VZS],
-            body_pitch_rate: x[Ix::VPHI],
-            front_wheel_vz: x[Ix::VUF],
-            rear_wheel_vz: x[Ix::VUR],
-            front_node_vz: x[Ix::VBF],
-            rear_node_vz: x[Ix::VBR],
+            body_z, body_pitch, front_wheel_z, rear_wheel_z, front_node_z, rear_node_z,
+            body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_vz, rear_node_vz,
             front_road_z: s.inputs.road[0],
             rear_road_z: s.inputs.road[1],
             front_actuator_force: s.inputs.actuator[0],
@@ -608,6 +600,12 @@ impl<I: PlantIo> PlantLoop<I> {
         }
     }
 }
+
+// The destructuring in `publish` assumes this layout of the state vector.
+const _: () = assert!(
+    Ix::ZS == 0 && Ix::PHI == 1 && Ix::ZUF == 2 && Ix::ZUR == 3 && Ix::VZS == 4 && Ix::VPHI == 5
+        && Ix::VUF == 6 && Ix::VUR == 7 && Ix::ZBF == 8 && Ix::ZBR == 9 && Ix::VBF == 10 && Ix::VBR == 11
+);
 
 /// Publication slot of time `t`; the tolerance keeps `k/publish_rate_hz` in slot k despite rounding.
 fn publish_index(s: &PlantSettings, t: f64) -> u64 {

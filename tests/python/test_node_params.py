@@ -3,7 +3,7 @@ refusals with the reason and no change, /parameter_events."""
 
 import math
 
-from conftest import call, spin_for
+from conftest import call, spin_for, stamp_s
 from half_car_msgs.msg import Metrics
 from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType, ParameterEvent
 from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes, ListParameters,
@@ -105,20 +105,25 @@ def test_good_sets_apply_and_are_announced(ros, start_node, collect):
 
 def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, collect):
     # The original suspension is linear: doubling the harmonic road amplitude doubles the
-    # steady-state body acceleration (independent truth: linearity). Sim time at 10x, 1 s window.
+    # steady-state body acceleration (independent truth: linearity). Sim time at 10x, 2 s window.
     start_node("--params-file", "params/original.yaml", "-p", "road.source:=harmonic", "-p", "road.amplitude:=0.01",
                "-p", "road.frequency:=1.5", "-p", "rms_window_s:=2.0", "-p", "sim_time:=true", "-p", "real_time_factor:=10.0")
     m = collect(Metrics, "/half_car/metrics", depth=1000)
+    ev = collect(ParameterEvent, "/parameter_events", depth=100)
 
     def rms_at_sim(t_min):
-        assert spin_for(ros, 20.0, lambda: m.msgs and m.msgs[-1].header.stamp.sec >= t_min), "sim time did not advance"
+        assert spin_for(ros, 30.0, lambda: m.msgs and stamp_s(m.msgs[-1].header.stamp) >= t_min), "sim time did not advance"
         return m.msgs[-1].body_vertical_accel_rms
 
-    a1 = rms_at_sim(10)
+    a1 = rms_at_sim(10.0)
     assert a1 > 0.0
-    t_set = m.msgs[-1].header.stamp.sec
     (r,) = set_each(ros, dbl("road.amplitude", 0.02))
     assert r.successful, r.reason
-    # The state is not reset: the next message continues the same time line.
-    a2 = rms_at_sim(t_set + 12)
-    assert abs(a2 / a1 - 2.0) < 0.05, (a1, a2)
+    # When it applied, in the node's time: the stamp of its parameter event (sim time). The
+    # service call itself may take a wall second (discovery) = 10 simulated seconds.
+    assert spin_for(ros, 10.0, lambda: any(p.name == "road.amplitude" for e in ev.msgs for p in e.changed_parameters))
+    t_change = next(stamp_s(e.stamp) for e in ev.msgs if any(p.name == "road.amplitude" for p in e.changed_parameters))
+    assert t_change > 10.0
+    # Transient (body mode ~1.3 Hz, damping ratio ~0.2) decays within 3 s; then a 2 s window.
+    a2 = rms_at_sim(t_change + 6.0)
+    assert abs(a2 / a1 - 2.0) < 0.02, (a1, a2)
