@@ -5,6 +5,7 @@
 //! [`metrics`] (indicators and RMS), [`sim`] (the fixed-rate loop shared by every tool),
 //! [`config`] (named parameters and files); the command line lives in `cli`.
 
+pub mod analysis;
 pub mod cli;
 pub mod config;
 pub mod integrate;
@@ -13,5 +14,6 @@ pub mod io;
 pub mod metrics;
 pub mod physics;
 pub mod plot;
+pub mod recorder;
 pub mod road;
 pub mod sim;

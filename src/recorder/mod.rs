@@ -1,0 +1,403 @@
+//! Recording to MCAP in the rosbag2 conventions (ROS-NOTES 5), off the caller's thread.
+//!
+//! The caller (the node's loop, a batch tool) hands `(channel, log_time, publish_time, CDR
+//! bytes)` to [`Recorder::record`], which never blocks: the message goes into a bounded queue,
+//! or is counted as dropped when the queue is full. A writer thread owns the file: zstd chunks,
+//! message indexes, statistics and CRCs (the `mcap` crate's defaults), a chunk finished and the
+//! file flushed at least every `flush_period` (so a SIGKILL loses at most that much), and on
+//! [`Recorder::finish`] a `rosbag2` metadata record plus the summary. An unwritable path or a
+//! full disk puts the recorder in an error state ([`RecorderStatus::error`]) that the caller
+//! can log and report; it never stops the caller.
+
+pub mod messages;
+pub mod metadata;
+pub mod params;
+pub mod schema;
+
+pub use metadata::Qos;
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime};
+
+/// A topic to record: name, full type name (`pkg/msg/Type`, see [`schema::TYPES`]), QoS.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Topic {
+    pub name: String,
+    pub type_name: &'static str,
+    pub qos: Qos,
+}
+
+impl Topic {
+    pub fn new(name: &str, type_name: &'static str, qos: Qos) -> Self {
+        Topic { name: name.to_string(), type_name, qos }
+    }
+}
+
+/// What the half_car node publishes and receives, under their default names.
+pub fn node_topics() -> Vec<Topic> {
+    use schema::*;
+    vec![
+        Topic::new("/metrics", METRICS, Qos::DEFAULT),
+        Topic::new("/state", STATE, Qos::DEFAULT),
+        Topic::new("/road", ROAD_PROFILE, Qos::DEFAULT),
+        Topic::new("/actuator_force", ACTUATOR_FORCE, Qos::DEFAULT),
+        Topic::new("/diagnostics", DIAGNOSTIC_ARRAY, Qos::DEFAULT),
+        Topic::new("/clock", CLOCK, Qos::DEFAULT),
+        Topic::new("/parameter_events", PARAMETER_EVENT, Qos::DEFAULT),
+    ]
+}
+
+/// UTC calendar time of `secs` since the Unix epoch: (year, month, day, hour, minute, second).
+pub fn utc_civil(secs: u64) -> (i64, u32, u32, u32, u32, u32) {
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d, (rem / 3600) as u32, (rem / 60 % 60) as u32, (rem % 60) as u32)
+}
+
+/// The default recording file: `recordings/half_car_<UTC yyyymmddThhmmssZ>.mcap`.
+pub fn default_path(now: SystemTime) -> PathBuf {
+    let secs = now.duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let (y, m, d, hh, mm, ss) = utc_civil(secs);
+    PathBuf::from(format!("recordings/half_car_{y:04}{m:02}{d:02}T{hh:02}{mm:02}{ss:02}Z.mcap"))
+}
+
+/// `record.path` as a file: empty means [`default_path`] now.
+pub fn resolve_path(record_path: &str) -> PathBuf {
+    if record_path.is_empty() {
+        default_path(SystemTime::now())
+    } else {
+        PathBuf::from(record_path)
+    }
+}
+
+/// Nanoseconds since the Unix epoch now (wall clock), the log time of a received message.
+pub fn now_ns() -> u64 {
+    SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+}
+
+/// How to record.
+#[derive(Clone, Debug)]
+pub struct RecorderOptions {
+    pub path: PathBuf,
+    /// Messages the queue holds before new ones are dropped.
+    pub queue: usize,
+    /// Longest time between chunk flushes (durability bound after SIGKILL).
+    pub flush_period: Duration,
+    /// Target uncompressed chunk size, bytes.
+    pub chunk_size: u64,
+    pub zstd_level: u32,
+}
+
+impl RecorderOptions {
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        RecorderOptions { path: path.into(), queue: 16_384, flush_period: Duration::from_millis(500), chunk_size: 4 << 20, zstd_level: 3 }
+    }
+}
+
+/// Index of a registered topic (in the order given to [`Recorder::start`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChannelId(pub usize);
+
+/// A snapshot of the recorder's health, for logs and `/diagnostics`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecorderStatus {
+    pub path: PathBuf,
+    /// Messages written to the file so far.
+    pub written: u64,
+    /// Messages dropped because the queue was full.
+    pub dropped_full: u64,
+    /// Messages dropped because the file could not be written.
+    pub dropped_failed: u64,
+    /// Chunk flushes so far.
+    pub flushes: u64,
+    /// Why recording stopped, if it did (unwritable path, full disk, ...).
+    pub error: Option<String>,
+}
+
+/// What a finished recording holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordSummary {
+    pub status: RecorderStatus,
+    /// Messages per topic, in registration order.
+    pub counts: Vec<(String, u64)>,
+}
+
+#[derive(Default)]
+struct Shared {
+    written: AtomicU64,
+    dropped_full: AtomicU64,
+    dropped_failed: AtomicU64,
+    flushes: AtomicU64,
+    error: Mutex<Option<String>>,
+}
+
+impl Shared {
+    fn fail(&self, what: String) {
+        let mut e = self.error.lock().unwrap_or_else(|p| p.into_inner());
+        if e.is_none() {
+            *e = Some(what);
+        }
+    }
+    fn failed(&self) -> bool {
+        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
+    }
+}
+
+enum Cmd {
+    Msg { channel: usize, log_time: u64, publish_time: u64, data: Vec<u8> },
+    Finish,
+}
+
+/// The recorder: a queue in front of a writer thread that owns the MCAP file.
+pub struct Recorder {
+    tx: SyncSender<Cmd>,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<Vec<u64>>>,
+    path: PathBuf,
+    topics: Vec<Topic>,
+}
+
+impl Recorder {
+    /// Start recording `topics` into `opts.path` (parent folders are created). Fails only for a
+    /// topic whose type has no known definition; file errors show in [`Recorder::status`].
+    pub fn start(opts: RecorderOptions, topics: Vec<Topic>) -> Result<Recorder, String> {
+        let schemas = topics.iter().map(|t| schema::ros2msg_schema(t.type_name)).collect::<Result<Vec<_>, _>>()?;
+        let (tx, rx) = mpsc::sync_channel(opts.queue.max(1));
+        let shared = Arc::new(Shared::default());
+        let (sh, tp, path) = (shared.clone(), topics.clone(), opts.path.clone());
+        let thread = std::thread::Builder::new()
+            .name("mcap-recorder".into())
+            .spawn(move || writer_thread(&opts, &tp, &schemas, rx, &sh))
+            .map_err(|e| format!("cannot start the recorder thread: {e}"))?;
+        Ok(Recorder { tx, shared, thread: Some(thread), path, topics })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn topics(&self) -> &[Topic] {
+        &self.topics
+    }
+
+    /// The channel of a topic name.
+    pub fn channel(&self, topic: &str) -> Option<ChannelId> {
+        self.topics.iter().position(|t| t.name == topic).map(ChannelId)
+    }
+
+    /// Queue one CDR message. Never blocks; returns false if it was dropped (queue full or
+    /// recorder failed).
+    pub fn record(&self, channel: ChannelId, log_time: u64, publish_time: u64, data: Vec<u8>) -> bool {
+        if channel.0 >= self.topics.len() || self.shared.failed() {
+            self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        match self.tx.try_send(Cmd::Msg { channel: channel.0, log_time, publish_time, data }) {
+            Ok(()) => true,
+            Err(TrySendError::Full(_)) => {
+                self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+            Err(TrySendError::Disconnected(_)) => {
+                self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+        }
+    }
+
+    /// Encode `msg` as CDR and queue it.
+    pub fn record_msg<T: serde::Serialize>(&self, channel: ChannelId, log_time: u64, publish_time: u64, msg: &T) -> bool {
+        match crate::interface::cdr::encode(msg) {
+            Ok(bytes) => self.record(channel, log_time, publish_time, bytes),
+            Err(e) => {
+                self.shared.fail(format!("cannot encode a message for {}: {e}", self.topic_name(channel)));
+                false
+            }
+        }
+    }
+
+    fn topic_name(&self, channel: ChannelId) -> &str {
+        self.topics.get(channel.0).map(|t| t.name.as_str()).unwrap_or("?")
+    }
+
+    pub fn status(&self) -> RecorderStatus {
+        let s = &self.shared;
+        RecorderStatus {
+            path: self.path.clone(),
+            written: s.written.load(Ordering::Relaxed),
+            dropped_full: s.dropped_full.load(Ordering::Relaxed),
+            dropped_failed: s.dropped_failed.load(Ordering::Relaxed),
+            flushes: s.flushes.load(Ordering::Relaxed),
+            error: s.error.lock().map(|e| e.clone()).unwrap_or_else(|p| p.into_inner().clone()),
+        }
+    }
+
+    /// Write everything queued, the metadata and the summary, and close the file. Blocks until
+    /// the writer thread is done (call it on stop, not in the loop).
+    pub fn finish(mut self) -> RecordSummary {
+        self.stop()
+    }
+
+    fn stop(&mut self) -> RecordSummary {
+        // A blocking send: Finish must get in behind whatever is queued.
+        let _ = self.tx.send(Cmd::Finish);
+        let counts = self.thread.take().and_then(|t| t.join().ok()).unwrap_or_default();
+        RecordSummary {
+            status: self.status(),
+            counts: self.topics.iter().zip(counts.iter().chain(std::iter::repeat(&0))).map(|(t, c)| (t.name.clone(), *c)).collect(),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        if self.thread.is_some() {
+            self.stop();
+        }
+    }
+}
+
+type McapWriter = mcap::Writer<BufWriter<File>>;
+
+fn open(opts: &RecorderOptions, topics: &[Topic], schemas: &[String]) -> Result<(McapWriter, Vec<u16>), String> {
+    let path = &opts.path;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create folder {}: {e}", dir.display()))?;
+    }
+    let file = File::create(path).map_err(|e| format!("cannot create recording {}: {e}", path.display()))?;
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("half_car ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(opts.zstd_level)
+        .chunk_size(Some(opts.chunk_size))
+        .create(BufWriter::with_capacity(1 << 16, file))
+        .map_err(|e| io_error(path, e))?;
+    let mut ids = Vec::with_capacity(topics.len());
+    for (t, s) in topics.iter().zip(schemas) {
+        let schema = w.add_schema(t.type_name, "ros2msg", s.as_bytes()).map_err(|e| io_error(path, e))?;
+        let meta = BTreeMap::from([("offered_qos_profiles".to_string(), metadata::qos_yaml(&t.qos))]);
+        ids.push(w.add_channel(schema, &t.name, "cdr", &meta).map_err(|e| io_error(path, e))?);
+    }
+    w.flush().map_err(|e| io_error(path, e))?;
+    Ok((w, ids))
+}
+
+fn io_error(path: &Path, e: mcap::McapError) -> String {
+    format!("cannot write recording {}: {e}", path.display())
+}
+
+/// The writer thread. Returns the message count per topic.
+fn writer_thread(opts: &RecorderOptions, topics: &[Topic], schemas: &[String], rx: mpsc::Receiver<Cmd>, shared: &Shared) -> Vec<u64> {
+    let mut counts = vec![0u64; topics.len()];
+    let mut opened = match open(opts, topics, schemas) {
+        Ok(w) => Some(w),
+        Err(e) => {
+            shared.fail(e);
+            None
+        }
+    };
+    let (mut first, mut last) = (u64::MAX, 0u64);
+    let mut next_flush = Instant::now() + opts.flush_period;
+    let mut dirty = false;
+    loop {
+        let wait = next_flush.saturating_duration_since(Instant::now());
+        let cmd = match rx.recv_timeout(wait) {
+            Ok(c) => Some(c),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => Some(Cmd::Finish),
+        };
+        match cmd {
+            Some(Cmd::Msg { channel, log_time, publish_time, data }) => match opened.as_mut() {
+                Some((w, ids)) => {
+                    let header = mcap::records::MessageHeader {
+                        channel_id: ids[channel],
+                        sequence: counts[channel] as u32,
+                        log_time,
+                        publish_time,
+                    };
+                    match w.write_to_known_channel(&header, &data) {
+                        Ok(()) => {
+                            counts[channel] += 1;
+                            first = first.min(log_time);
+                            last = last.max(log_time);
+                            dirty = true;
+                            shared.written.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Err(e) => {
+                            shared.fail(io_error(&opts.path, e));
+                            shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                            opened = None;
+                        }
+                    }
+                }
+                None => {
+                    shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                }
+            },
+            Some(Cmd::Finish) => break,
+            None => {}
+        }
+        if Instant::now() >= next_flush {
+            if let (Some((w, _)), true) = (opened.as_mut(), dirty) {
+                // Finishing the chunk makes everything so far readable after a crash.
+                match w.flush() {
+                    Ok(()) => {
+                        shared.flushes.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(e) => {
+                        shared.fail(io_error(&opts.path, e));
+                        opened = None;
+                    }
+                }
+                dirty = false;
+            }
+            next_flush = Instant::now() + opts.flush_period;
+        }
+    }
+    if let Some((mut w, _)) = opened {
+        if let Err(e) = close(&mut w, opts, topics, &counts, first, last) {
+            shared.fail(e);
+        }
+        match w.into_inner().into_inner() {
+            Ok(f) => {
+                if let Err(e) = f.sync_all() {
+                    shared.fail(format!("cannot sync recording {}: {e}", opts.path.display()));
+                }
+            }
+            Err(e) => shared.fail(format!("cannot write recording {}: {}", opts.path.display(), e.error())),
+        }
+    }
+    counts
+}
+
+fn close(w: &mut McapWriter, opts: &RecorderOptions, topics: &[Topic], counts: &[u64], first: u64, last: u64) -> Result<(), String> {
+    let file_name = opts.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let stats: Vec<metadata::TopicStats> = topics
+        .iter()
+        .zip(counts)
+        .map(|(t, &count)| metadata::TopicStats { name: &t.name, type_name: t.type_name, qos: t.qos, count })
+        .collect();
+    let start = if first == u64::MAX { 0 } else { first };
+    let yaml = metadata::serialized_metadata(&file_name, start, last.max(start), &stats);
+    let meta = mcap::records::Metadata { name: "rosbag2".into(), metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml)]) };
+    w.write_metadata(&meta).map_err(|e| io_error(&opts.path, e))?;
+    w.finish().map_err(|e| io_error(&opts.path, e))?;
+    Ok(())
+}
