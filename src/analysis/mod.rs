@@ -73,21 +73,39 @@ impl Recording {
     }
 }
 
-fn decode<T: serde::de::DeserializeOwned>(m: &mcap::Message, out: &mut Vec<Stamped<T>>) -> Result<()> {
-    let msg = cdr::decode::<T>(&m.data).map_err(|e| anyhow!("{} message #{} at log time {} ns: {e}", m.channel.topic, m.sequence, m.log_time))?;
-    out.push(Stamped { log_time: m.log_time, publish_time: m.publish_time, msg });
+fn decode<T: serde::de::DeserializeOwned>(
+    m: &mcap::Message,
+    out: &mut Vec<Stamped<T>>,
+) -> Result<()> {
+    let msg = cdr::decode::<T>(&m.data).map_err(|e| {
+        anyhow!(
+            "{} message #{} at log time {} ns: {e}",
+            m.channel.topic,
+            m.sequence,
+            m.log_time
+        )
+    })?;
+    out.push(Stamped {
+        log_time: m.log_time,
+        publish_time: m.publish_time,
+        msg,
+    });
     Ok(())
 }
 
 /// Read a recording. A file cut off by a crash is read up to its last complete chunk
 /// ([`Recording::truncated`] says so); a file that is no MCAP at all is an error.
 pub fn read(path: &Path) -> Result<Recording> {
-    let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read recording {}: {e}", path.display()))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| anyhow!("cannot read recording {}: {e}", path.display()))?;
     read_bytes(&bytes).map_err(|e| anyhow!("recording {}: {e}", path.display()))
 }
 
 pub fn read_bytes(bytes: &[u8]) -> Result<Recording> {
-    let mut rec = Recording { size_bytes: bytes.len() as u64, ..Default::default() };
+    let mut rec = Recording {
+        size_bytes: bytes.len() as u64,
+        ..Default::default()
+    };
     let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
     let summary = mcap::read::Summary::read(bytes).ok().flatten();
     rec.complete = summary.is_some();
@@ -103,8 +121,11 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording> {
             }
         }
     }
-    for record in mcap::read::LinearReader::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-        .map_err(|e| anyhow!("not an MCAP file: {e}"))?
+    for record in mcap::read::LinearReader::new_with_options(
+        bytes,
+        mcap::read::Options::IgnoreEndMagic.into(),
+    )
+    .map_err(|e| anyhow!("not an MCAP file: {e}"))?
     {
         match record {
             Ok(mcap::records::Record::Header(h)) => {
@@ -116,8 +137,9 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording> {
             Err(_) => break,
         }
     }
-    let stream = mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-        .map_err(|e| anyhow!("not an MCAP file: {e}"))?;
+    let stream =
+        mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
+            .map_err(|e| anyhow!("not an MCAP file: {e}"))?;
     for m in stream {
         let m = match m {
             Ok(m) => m,
@@ -126,7 +148,9 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording> {
                 break;
             }
         };
-        let info = channels.entry(m.channel.id).or_insert_with(|| channel_info(&m.channel));
+        let info = channels
+            .entry(m.channel.id)
+            .or_insert_with(|| channel_info(&m.channel));
         if info.count == 0 {
             info.first = m.log_time;
         }
@@ -155,7 +179,11 @@ fn channel_info(c: &mcap::Channel) -> ChannelInfo {
     ChannelInfo {
         id: c.id,
         topic: c.topic.clone(),
-        type_name: c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+        type_name: c
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default(),
         encoding: c.message_encoding.clone(),
         count: 0,
         first: 0,
@@ -184,7 +212,10 @@ pub fn parameter_timeline(rec: &Recording) -> Result<Vec<ParamEpoch>> {
         let list: Vec<(String, ParamValue)> = match node {
             None if e.new_parameters.iter().any(|p| p.name == "absorber") => {
                 node = Some(e.node.as_str());
-                e.new_parameters.iter().map(|p| Ok((p.name.clone(), params::from_ros(p)?))).collect::<Result<_, String>>()
+                e.new_parameters
+                    .iter()
+                    .map(|p| Ok((p.name.clone(), params::from_ros(p)?)))
+                    .collect::<Result<_, String>>()
             }
             Some(n) if n == e.node => e
                 .new_parameters
@@ -195,12 +226,23 @@ pub fn parameter_timeline(rec: &Recording) -> Result<Vec<ParamEpoch>> {
             _ => continue,
         }
         .map_err(|e| anyhow!("parameter event at t = {t} s: {e}"))?;
-        let base = epochs.last().map(|p| p.settings.clone()).unwrap_or_default();
+        let base = epochs
+            .last()
+            .map(|p| p.settings.clone())
+            .unwrap_or_default();
         // Unknown names (other nodes' extras) are skipped, not fatal.
-        let known: Vec<_> = list.into_iter().filter(|(n, _)| table::find(n).is_some()).collect();
-        let settings = table::apply(&base, &known, Typing::Lenient, false)
-            .map_err(|err| anyhow!("parameter event at t = {t} s was refused by the model: {err}"))?;
-        epochs.push(ParamEpoch { t, settings, changes: known });
+        let known: Vec<_> = list
+            .into_iter()
+            .filter(|(n, _)| table::find(n).is_some())
+            .collect();
+        let settings = table::apply(&base, &known, Typing::Lenient, false).map_err(|err| {
+            anyhow!("parameter event at t = {t} s was refused by the model: {err}")
+        })?;
+        epochs.push(ParamEpoch {
+            t,
+            settings,
+            changes: known,
+        });
     }
     Ok(epochs)
 }
@@ -262,7 +304,12 @@ impl Acc {
         self.last = t;
     }
     fn result(&self) -> WindowResult {
-        WindowResult { rms: self.rms.rms(), samples: self.rms.count(), t_first: self.first.unwrap_or(f64::NAN), t_last: self.last }
+        WindowResult {
+            rms: self.rms.rms(),
+            samples: self.rms.count(),
+            t_first: self.first.unwrap_or(f64::NAN),
+            t_last: self.last,
+        }
     }
 }
 
@@ -273,7 +320,9 @@ const WALL_CLOCK_STAMP_S: f64 = 1e6;
 /// per parameter segment.
 pub fn analyze(rec: &Recording, from: Option<f64>, to: Option<f64>) -> Result<Analysis> {
     let epochs = parameter_timeline(rec)?;
-    let (source, samples): (Source, Vec<(f64, Indicators, usize)>) = if !epochs.is_empty() && !rec.states.is_empty() {
+    let (source, samples): (Source, Vec<(f64, Indicators, usize)>) = if !epochs.is_empty()
+        && !rec.states.is_empty()
+    {
         let mut out = Vec::with_capacity(rec.states.len());
         let mut k = 0;
         let mut plant = HalfCar::new(epochs[0].settings.params);
@@ -319,7 +368,11 @@ pub fn analyze(rec: &Recording, from: Option<f64>, to: Option<f64>) -> Result<An
     let lo = from.map(|f| f + t0).unwrap_or(f64::NEG_INFINITY);
     let hi = to.map(|f| f + t0).unwrap_or(f64::INFINITY);
     if lo >= hi {
-        bail!("--from {} must be before --to {}", from.unwrap_or(f64::NEG_INFINITY), to.unwrap_or(f64::INFINITY));
+        bail!(
+            "--from {} must be before --to {}",
+            from.unwrap_or(f64::NEG_INFINITY),
+            to.unwrap_or(f64::INFINITY)
+        );
     }
     let n_seg = epochs.len().max(1);
     let mut overall = Acc::default();
@@ -333,7 +386,11 @@ pub fn analyze(rec: &Recording, from: Option<f64>, to: Option<f64>) -> Result<An
         }
     }
     if overall.rms.count() == 0 {
-        bail!("no samples in the window ({}, {}] s", from.map_or("start".into(), |f| f.to_string()), to.map_or("end".into(), |f| f.to_string()));
+        bail!(
+            "no samples in the window ({}, {}] s",
+            from.map_or("start".into(), |f| f.to_string()),
+            to.map_or("end".into(), |f| f.to_string())
+        );
     }
     let segments = segs
         .iter()
@@ -343,11 +400,21 @@ pub fn analyze(rec: &Recording, from: Option<f64>, to: Option<f64>) -> Result<An
             start: epochs.get(k).map_or(f64::NEG_INFINITY, |e| e.t - t0),
             end: epochs.get(k + 1).map_or(f64::INFINITY, |e| e.t - t0),
             changes: epochs.get(k).map(|e| e.changes.clone()).unwrap_or_default(),
-            absorber: epochs.get(k).map(|e| e.settings.params.kind.name().to_string()).unwrap_or_default(),
+            absorber: epochs
+                .get(k)
+                .map(|e| e.settings.params.kind.name().to_string())
+                .unwrap_or_default(),
             result: a.result(),
         })
         .collect();
-    Ok(Analysis { source, overall: overall.result(), segments, epochs, series, t0 })
+    Ok(Analysis {
+        source,
+        overall: overall.result(),
+        segments,
+        epochs,
+        series,
+        t0,
+    })
 }
 
 /// The road a recording drove over, for replay (`road.source file`): the heights under both
@@ -355,9 +422,27 @@ pub fn analyze(rec: &Recording, from: Option<f64>, to: Option<f64>) -> Result<An
 /// messages. Times are the message stamps, relative to the first when they are wall-clock.
 pub fn road_samples(rec: &Recording) -> Result<RoadSamples> {
     let mut pts: Vec<(f64, f64, Option<f64>)> = if !rec.states.is_empty() {
-        rec.states.iter().map(|s| (interface::seconds(&s.msg.header.stamp), s.msg.front_road_z, Some(s.msg.rear_road_z))).collect()
+        rec.states
+            .iter()
+            .map(|s| {
+                (
+                    interface::seconds(&s.msg.header.stamp),
+                    s.msg.front_road_z,
+                    Some(s.msg.rear_road_z),
+                )
+            })
+            .collect()
     } else if !rec.roads.is_empty() {
-        rec.roads.iter().map(|r| (interface::seconds(&r.msg.header.stamp), r.msg.front, r.msg.has_rear.then_some(r.msg.rear))).collect()
+        rec.roads
+            .iter()
+            .map(|r| {
+                (
+                    interface::seconds(&r.msg.header.stamp),
+                    r.msg.front,
+                    r.msg.has_rear.then_some(r.msg.rear),
+                )
+            })
+            .collect()
     } else {
         bail!("the recording has no State or RoadProfile messages: no road to replay");
     };
@@ -365,7 +450,10 @@ pub fn road_samples(rec: &Recording) -> Result<RoadSamples> {
         pts.iter_mut().for_each(|p| p.0 -= t);
     }
     let explicit_rear = pts.iter().all(|p| p.2.is_some());
-    let mut out = RoadSamples { zr: explicit_rear.then(Vec::new), ..Default::default() };
+    let mut out = RoadSamples {
+        zr: explicit_rear.then(Vec::new),
+        ..Default::default()
+    };
     for (t, zf, zr) in pts {
         // Keep strictly increasing times (a repeated stamp adds nothing).
         if out.t.last().is_some_and(|&last| t <= last) {
@@ -378,7 +466,10 @@ pub fn road_samples(rec: &Recording) -> Result<RoadSamples> {
         }
     }
     if out.t.len() < 2 {
-        bail!("the recording has {} road sample(s): at least 2 are needed to replay", out.t.len());
+        bail!(
+            "the recording has {} road sample(s): at least 2 are needed to replay",
+            out.t.len()
+        );
     }
     Ok(out)
 }

@@ -1,7 +1,10 @@
 //! The `half_car` command line: thin wrappers that parse arguments, call the model and print.
 
+pub mod analyze;
 pub mod common;
 pub mod compare;
+pub mod record_demo;
+pub mod record_info;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +24,13 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run original, INES and IDES on identical roads over several seeds: the study's table.
     Compare(compare::CompareArgs),
+    /// RMS of the six indicators from an MCAP recording, per parameter segment, with plots.
+    Analyze(analyze::AnalyzeArgs),
+    /// Channels, types, message counts and time span of an MCAP recording (like `ros2 bag info`).
+    RecordInfo(record_info::RecordInfoArgs),
+    /// Record a simulated run through the recorder, as the node would (for tests and samples).
+    #[command(hide = true)]
+    RecordDemo(record_demo::RecordDemoArgs),
 }
 
 /// Entry point of the `half_car` binary.
@@ -29,6 +39,9 @@ pub fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Analyze(a) => analyze::run(&a),
+        Command::RecordInfo(a) => record_info::run(&a),
+        Command::RecordDemo(a) => record_demo::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

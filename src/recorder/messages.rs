@@ -10,7 +10,10 @@ use crate::sim::Sample;
 pub fn state_msg(s: &Sample, kind: AbsorberKind, frame_id: &str) -> State {
     let x = &s.state;
     State {
-        header: Header { stamp: stamp(s.t), frame_id: frame_id.to_string() },
+        header: Header {
+            stamp: stamp(s.t),
+            frame_id: frame_id.to_string(),
+        },
         absorber: kind.name().to_string(),
         body_z: x[Ix::ZS],
         body_pitch: x[Ix::PHI],
@@ -33,10 +36,19 @@ pub fn state_msg(s: &Sample, kind: AbsorberKind, frame_id: &str) -> State {
 }
 
 /// `Metrics` of a sample with the sliding-window RMS `window` over `window_s` seconds.
-pub fn metrics_msg(s: &Sample, kind: AbsorberKind, frame_id: &str, window: &Indicators, window_s: f64) -> Metrics {
+pub fn metrics_msg(
+    s: &Sample,
+    kind: AbsorberKind,
+    frame_id: &str,
+    window: &Indicators,
+    window_s: f64,
+) -> Metrics {
     let i = &s.indicators;
     Metrics {
-        header: Header { stamp: stamp(s.t), frame_id: frame_id.to_string() },
+        header: Header {
+            stamp: stamp(s.t),
+            frame_id: frame_id.to_string(),
+        },
         absorber: kind.name().to_string(),
         body_vertical_accel: i.bva,
         body_pitch_accel: i.bpa,
@@ -82,6 +94,9 @@ pub fn state_of(s: &State) -> (HalfCarState, HalfCarInputs) {
     x[Ix::VUR] = s.rear_wheel_vz;
     x[Ix::VBF] = s.front_node_vz;
     x[Ix::VBR] = s.rear_node_vz;
-    let u = HalfCarInputs { road: [s.front_road_z, s.rear_road_z], actuator: [s.front_actuator_force, s.rear_actuator_force] };
+    let u = HalfCarInputs {
+        road: [s.front_road_z, s.rear_road_z],
+        actuator: [s.front_actuator_force, s.rear_actuator_force],
+    };
     (x, u)
 }

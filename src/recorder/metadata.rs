@@ -14,11 +14,23 @@ pub struct Qos {
 
 impl Qos {
     /// rclcpp's default: reliable, volatile, keep last 10.
-    pub const DEFAULT: Qos = Qos { reliable: true, transient_local: false, depth: 10 };
+    pub const DEFAULT: Qos = Qos {
+        reliable: true,
+        transient_local: false,
+        depth: 10,
+    };
     /// Sensor-style streams: best effort, volatile, keep last 5.
-    pub const SENSOR: Qos = Qos { reliable: false, transient_local: false, depth: 5 };
+    pub const SENSOR: Qos = Qos {
+        reliable: false,
+        transient_local: false,
+        depth: 5,
+    };
     /// Latched topics such as `/parameter_events` late joiners: reliable, transient local.
-    pub const LATCHED: Qos = Qos { reliable: true, transient_local: true, depth: 1 };
+    pub const LATCHED: Qos = Qos {
+        reliable: true,
+        transient_local: true,
+        depth: 1,
+    };
 }
 
 /// "Infinite" duration as rmw reports it (`RMW_DURATION_INFINITE`).
@@ -112,8 +124,12 @@ pub fn serialized_metadata(file_name: &str, start: u64, end: u64, topics: &[Topi
     let info = BagInfo {
         version: 8,
         storage_identifier: "mcap",
-        duration: Nanos { nanoseconds: duration },
-        starting_time: Since { nanoseconds_since_epoch: start },
+        duration: Nanos {
+            nanoseconds: duration,
+        },
+        starting_time: Since {
+            nanoseconds_since_epoch: start,
+        },
         message_count: total,
         topics_with_message_count: topics
             .iter()
@@ -133,14 +149,21 @@ pub fn serialized_metadata(file_name: &str, start: u64, end: u64, topics: &[Topi
         relative_file_paths: vec![file_name],
         files: vec![FileInfo {
             path: file_name,
-            starting_time: Since { nanoseconds_since_epoch: start },
-            duration: Nanos { nanoseconds: duration },
+            starting_time: Since {
+                nanoseconds_since_epoch: start,
+            },
+            duration: Nanos {
+                nanoseconds: duration,
+            },
             message_count: total,
         }],
         custom_data: Default::default(),
         ros_distro: "jazzy",
     };
-    serde_yaml::to_string(&Root { rosbag2_bagfile_information: info }).unwrap_or_default()
+    serde_yaml::to_string(&Root {
+        rosbag2_bagfile_information: info,
+    })
+    .unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -149,14 +172,28 @@ mod tests {
 
     #[test]
     fn metadata_parses_back_with_counts() {
-        let t = [TopicStats { name: "/state", type_name: "half_car_msgs/msg/State", qos: Qos::DEFAULT, count: 7 }];
-        let y: serde_yaml::Value = serde_yaml::from_str(&serialized_metadata("a.mcap", 5, 12, &t)).unwrap();
+        let t = [TopicStats {
+            name: "/state",
+            type_name: "half_car_msgs/msg/State",
+            qos: Qos::DEFAULT,
+            count: 7,
+        }];
+        let y: serde_yaml::Value =
+            serde_yaml::from_str(&serialized_metadata("a.mcap", 5, 12, &t)).unwrap();
         let info = &y["rosbag2_bagfile_information"];
         assert_eq!(info["message_count"].as_u64(), Some(7));
         assert_eq!(info["duration"]["nanoseconds"].as_u64(), Some(7));
         let topic = &info["topics_with_message_count"][0];
-        assert_eq!(topic["topic_metadata"]["type"].as_str(), Some("half_car_msgs/msg/State"));
-        let qos: serde_yaml::Value = serde_yaml::from_str(topic["topic_metadata"]["offered_qos_profiles"].as_str().unwrap()).unwrap();
+        assert_eq!(
+            topic["topic_metadata"]["type"].as_str(),
+            Some("half_car_msgs/msg/State")
+        );
+        let qos: serde_yaml::Value = serde_yaml::from_str(
+            topic["topic_metadata"]["offered_qos_profiles"]
+                .as_str()
+                .unwrap(),
+        )
+        .unwrap();
         assert_eq!(qos[0]["depth"].as_u64(), Some(10));
         assert_eq!(qos[0]["reliability"].as_u64(), Some(1));
         assert_eq!(qos[0]["deadline"]["nsec"].as_u64(), Some(854_775_807));

@@ -12,6 +12,7 @@
 pub mod messages;
 pub mod metadata;
 pub mod params;
+pub mod plant;
 pub mod schema;
 
 pub use metadata::Qos;
@@ -20,8 +21,8 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
@@ -36,7 +37,11 @@ pub struct Topic {
 
 impl Topic {
     pub fn new(name: &str, type_name: &'static str, qos: Qos) -> Self {
-        Topic { name: name.to_string(), type_name, qos }
+        Topic {
+            name: name.to_string(),
+            type_name,
+            qos,
+        }
     }
 }
 
@@ -67,14 +72,26 @@ pub fn utc_civil(secs: u64) -> (i64, u32, u32, u32, u32, u32) {
     let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
     let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
     let y = yoe + era * 400 + i64::from(m <= 2);
-    (y, m, d, (rem / 3600) as u32, (rem / 60 % 60) as u32, (rem % 60) as u32)
+    (
+        y,
+        m,
+        d,
+        (rem / 3600) as u32,
+        (rem / 60 % 60) as u32,
+        (rem % 60) as u32,
+    )
 }
 
 /// The default recording file: `recordings/half_car_<UTC yyyymmddThhmmssZ>.mcap`.
 pub fn default_path(now: SystemTime) -> PathBuf {
-    let secs = now.duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let secs = now
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
     let (y, m, d, hh, mm, ss) = utc_civil(secs);
-    PathBuf::from(format!("recordings/half_car_{y:04}{m:02}{d:02}T{hh:02}{mm:02}{ss:02}Z.mcap"))
+    PathBuf::from(format!(
+        "recordings/half_car_{y:04}{m:02}{d:02}T{hh:02}{mm:02}{ss:02}Z.mcap"
+    ))
 }
 
 /// `record.path` as a file: empty means [`default_path`] now.
@@ -88,7 +105,10 @@ pub fn resolve_path(record_path: &str) -> PathBuf {
 
 /// Nanoseconds since the Unix epoch now (wall clock), the log time of a received message.
 pub fn now_ns() -> u64 {
-    SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+    SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
 }
 
 /// How to record.
@@ -102,11 +122,22 @@ pub struct RecorderOptions {
     /// Target uncompressed chunk size, bytes.
     pub chunk_size: u64,
     pub zstd_level: u32,
+    /// Lossless mode: when the queue is full, [`Recorder::record`] waits for room instead of
+    /// dropping. For runs on simulated time as fast as possible (`real_time_factor` 0), where
+    /// nothing is late and every step must be on file; never for a real-time loop.
+    pub wait_when_full: bool,
 }
 
 impl RecorderOptions {
     pub fn new(path: impl Into<PathBuf>) -> Self {
-        RecorderOptions { path: path.into(), queue: 16_384, flush_period: Duration::from_millis(500), chunk_size: 4 << 20, zstd_level: 3 }
+        RecorderOptions {
+            path: path.into(),
+            queue: 16_384,
+            flush_period: Duration::from_millis(500),
+            chunk_size: 4 << 20,
+            zstd_level: 3,
+            wait_when_full: false,
+        }
     }
 }
 
@@ -140,6 +171,8 @@ pub struct RecordSummary {
 
 #[derive(Default)]
 struct Shared {
+    /// Messages queued and not yet taken by the writer (the queue bound is on this).
+    pending: AtomicUsize,
     written: AtomicU64,
     dropped_full: AtomicU64,
     dropped_failed: AtomicU64,
@@ -160,13 +193,20 @@ impl Shared {
 }
 
 enum Cmd {
-    Msg { channel: usize, log_time: u64, publish_time: u64, data: Vec<u8> },
+    Msg {
+        channel: usize,
+        log_time: u64,
+        publish_time: u64,
+        data: Vec<u8>,
+    },
     Finish,
 }
 
 /// The recorder: a queue in front of a writer thread that owns the MCAP file.
 pub struct Recorder {
-    tx: SyncSender<Cmd>,
+    tx: Sender<Cmd>,
+    queue: usize,
+    wait_when_full: bool,
     shared: Arc<Shared>,
     thread: Option<JoinHandle<Vec<u64>>>,
     path: PathBuf,
@@ -177,15 +217,29 @@ impl Recorder {
     /// Start recording `topics` into `opts.path` (parent folders are created). Fails only for a
     /// topic whose type has no known definition; file errors show in [`Recorder::status`].
     pub fn start(opts: RecorderOptions, topics: Vec<Topic>) -> Result<Recorder, String> {
-        let schemas = topics.iter().map(|t| schema::ros2msg_schema(t.type_name)).collect::<Result<Vec<_>, _>>()?;
-        let (tx, rx) = mpsc::sync_channel(opts.queue.max(1));
+        let schemas = topics
+            .iter()
+            .map(|t| schema::ros2msg_schema(t.type_name))
+            .collect::<Result<Vec<_>, _>>()?;
+        // An unbounded channel with the bound kept by `pending`, so that rare messages that
+        // must not be lost (parameter events) can always get in.
+        let (tx, rx) = mpsc::channel();
+        let (queue, wait_when_full) = (opts.queue.max(1), opts.wait_when_full);
         let shared = Arc::new(Shared::default());
         let (sh, tp, path) = (shared.clone(), topics.clone(), opts.path.clone());
         let thread = std::thread::Builder::new()
             .name("mcap-recorder".into())
             .spawn(move || writer_thread(&opts, &tp, &schemas, rx, &sh))
             .map_err(|e| format!("cannot start the recorder thread: {e}"))?;
-        Ok(Recorder { tx, shared, thread: Some(thread), path, topics })
+        Ok(Recorder {
+            tx,
+            queue,
+            wait_when_full,
+            shared,
+            thread: Some(thread),
+            path,
+            topics,
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -198,42 +252,109 @@ impl Recorder {
 
     /// The channel of a topic name.
     pub fn channel(&self, topic: &str) -> Option<ChannelId> {
-        self.topics.iter().position(|t| t.name == topic).map(ChannelId)
+        self.topics
+            .iter()
+            .position(|t| t.name == topic)
+            .map(ChannelId)
     }
 
-    /// Queue one CDR message. Never blocks; returns false if it was dropped (queue full or
-    /// recorder failed).
-    pub fn record(&self, channel: ChannelId, log_time: u64, publish_time: u64, data: Vec<u8>) -> bool {
+    /// Queue one CDR message. Never blocks (unless [`RecorderOptions::wait_when_full`]);
+    /// returns false if it was dropped (queue full or recorder failed).
+    pub fn record(
+        &self,
+        channel: ChannelId,
+        log_time: u64,
+        publish_time: u64,
+        data: Vec<u8>,
+    ) -> bool {
+        if self.shared.pending.load(Ordering::Acquire) >= self.queue {
+            if !self.wait_when_full {
+                self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
+                return false;
+            }
+            while self.shared.pending.load(Ordering::Acquire) >= self.queue && !self.shared.failed()
+            {
+                std::thread::sleep(Duration::from_micros(50));
+            }
+        }
+        self.enqueue(channel, log_time, publish_time, data)
+    }
+
+    /// Queue a rare message that must not be lost (a parameter event) past the queue bound.
+    /// Never blocks.
+    pub fn record_always(
+        &self,
+        channel: ChannelId,
+        log_time: u64,
+        publish_time: u64,
+        data: Vec<u8>,
+    ) -> bool {
+        self.enqueue(channel, log_time, publish_time, data)
+    }
+
+    fn enqueue(&self, channel: ChannelId, log_time: u64, publish_time: u64, data: Vec<u8>) -> bool {
         if channel.0 >= self.topics.len() || self.shared.failed() {
             self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
             return false;
         }
-        match self.tx.try_send(Cmd::Msg { channel: channel.0, log_time, publish_time, data }) {
-            Ok(()) => true,
-            Err(TrySendError::Full(_)) => {
-                self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
-                false
-            }
-            Err(TrySendError::Disconnected(_)) => {
-                self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-                false
-            }
+        self.shared.pending.fetch_add(1, Ordering::AcqRel);
+        if self
+            .tx
+            .send(Cmd::Msg {
+                channel: channel.0,
+                log_time,
+                publish_time,
+                data,
+            })
+            .is_err()
+        {
+            self.shared.pending.fetch_sub(1, Ordering::AcqRel);
+            self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+            return false;
         }
+        true
     }
 
-    /// Encode `msg` as CDR and queue it.
-    pub fn record_msg<T: serde::Serialize>(&self, channel: ChannelId, log_time: u64, publish_time: u64, msg: &T) -> bool {
-        match crate::interface::cdr::encode(msg) {
-            Ok(bytes) => self.record(channel, log_time, publish_time, bytes),
-            Err(e) => {
-                self.shared.fail(format!("cannot encode a message for {}: {e}", self.topic_name(channel)));
-                false
-            }
-        }
+    /// Encode `msg` as CDR and queue it ([`Recorder::record`]).
+    pub fn record_msg<T: serde::Serialize>(
+        &self,
+        channel: ChannelId,
+        log_time: u64,
+        publish_time: u64,
+        msg: &T,
+    ) -> bool {
+        self.encoded(channel, msg)
+            .is_some_and(|b| self.record(channel, log_time, publish_time, b))
+    }
+
+    /// Encode `msg` as CDR and queue it past the bound ([`Recorder::record_always`]).
+    pub fn record_msg_always<T: serde::Serialize>(
+        &self,
+        channel: ChannelId,
+        log_time: u64,
+        publish_time: u64,
+        msg: &T,
+    ) -> bool {
+        self.encoded(channel, msg)
+            .is_some_and(|b| self.record_always(channel, log_time, publish_time, b))
+    }
+
+    fn encoded<T: serde::Serialize>(&self, channel: ChannelId, msg: &T) -> Option<Vec<u8>> {
+        crate::interface::cdr::encode(msg)
+            .map_err(|e| {
+                self.shared.fail(format!(
+                    "cannot encode a message for {}: {e}",
+                    self.topic_name(channel)
+                ))
+            })
+            .ok()
     }
 
     fn topic_name(&self, channel: ChannelId) -> &str {
-        self.topics.get(channel.0).map(|t| t.name.as_str()).unwrap_or("?")
+        self.topics
+            .get(channel.0)
+            .map(|t| t.name.as_str())
+            .unwrap_or("?")
     }
 
     pub fn status(&self) -> RecorderStatus {
@@ -244,7 +365,11 @@ impl Recorder {
             dropped_full: s.dropped_full.load(Ordering::Relaxed),
             dropped_failed: s.dropped_failed.load(Ordering::Relaxed),
             flushes: s.flushes.load(Ordering::Relaxed),
-            error: s.error.lock().map(|e| e.clone()).unwrap_or_else(|p| p.into_inner().clone()),
+            error: s
+                .error
+                .lock()
+                .map(|e| e.clone())
+                .unwrap_or_else(|p| p.into_inner().clone()),
         }
     }
 
@@ -257,10 +382,19 @@ impl Recorder {
     fn stop(&mut self) -> RecordSummary {
         // A blocking send: Finish must get in behind whatever is queued.
         let _ = self.tx.send(Cmd::Finish);
-        let counts = self.thread.take().and_then(|t| t.join().ok()).unwrap_or_default();
+        let counts = self
+            .thread
+            .take()
+            .and_then(|t| t.join().ok())
+            .unwrap_or_default();
         RecordSummary {
             status: self.status(),
-            counts: self.topics.iter().zip(counts.iter().chain(std::iter::repeat(&0))).map(|(t, c)| (t.name.clone(), *c)).collect(),
+            counts: self
+                .topics
+                .iter()
+                .zip(counts.iter().chain(std::iter::repeat(&0)))
+                .map(|(t, c)| (t.name.clone(), *c))
+                .collect(),
         }
     }
 }
@@ -275,12 +409,18 @@ impl Drop for Recorder {
 
 type McapWriter = mcap::Writer<BufWriter<File>>;
 
-fn open(opts: &RecorderOptions, topics: &[Topic], schemas: &[String]) -> Result<(McapWriter, Vec<u16>), String> {
+fn open(
+    opts: &RecorderOptions,
+    topics: &[Topic],
+    schemas: &[String],
+) -> Result<(McapWriter, Vec<u16>), String> {
     let path = &opts.path;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create folder {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create folder {}: {e}", dir.display()))?;
     }
-    let file = File::create(path).map_err(|e| format!("cannot create recording {}: {e}", path.display()))?;
+    let file = File::create(path)
+        .map_err(|e| format!("cannot create recording {}: {e}", path.display()))?;
     let mut w = mcap::WriteOptions::new()
         .profile("ros2")
         .library(concat!("half_car ", env!("CARGO_PKG_VERSION")))
@@ -291,9 +431,17 @@ fn open(opts: &RecorderOptions, topics: &[Topic], schemas: &[String]) -> Result<
         .map_err(|e| io_error(path, e))?;
     let mut ids = Vec::with_capacity(topics.len());
     for (t, s) in topics.iter().zip(schemas) {
-        let schema = w.add_schema(t.type_name, "ros2msg", s.as_bytes()).map_err(|e| io_error(path, e))?;
-        let meta = BTreeMap::from([("offered_qos_profiles".to_string(), metadata::qos_yaml(&t.qos))]);
-        ids.push(w.add_channel(schema, &t.name, "cdr", &meta).map_err(|e| io_error(path, e))?);
+        let schema = w
+            .add_schema(t.type_name, "ros2msg", s.as_bytes())
+            .map_err(|e| io_error(path, e))?;
+        let meta = BTreeMap::from([(
+            "offered_qos_profiles".to_string(),
+            metadata::qos_yaml(&t.qos),
+        )]);
+        ids.push(
+            w.add_channel(schema, &t.name, "cdr", &meta)
+                .map_err(|e| io_error(path, e))?,
+        );
     }
     w.flush().map_err(|e| io_error(path, e))?;
     Ok((w, ids))
@@ -304,7 +452,13 @@ fn io_error(path: &Path, e: mcap::McapError) -> String {
 }
 
 /// The writer thread. Returns the message count per topic.
-fn writer_thread(opts: &RecorderOptions, topics: &[Topic], schemas: &[String], rx: mpsc::Receiver<Cmd>, shared: &Shared) -> Vec<u64> {
+fn writer_thread(
+    opts: &RecorderOptions,
+    topics: &[Topic],
+    schemas: &[String],
+    rx: mpsc::Receiver<Cmd>,
+    shared: &Shared,
+) -> Vec<u64> {
     let mut counts = vec![0u64; topics.len()];
     let mut opened = match open(opts, topics, schemas) {
         Ok(w) => Some(w),
@@ -324,33 +478,41 @@ fn writer_thread(opts: &RecorderOptions, topics: &[Topic], schemas: &[String], r
             Err(RecvTimeoutError::Disconnected) => Some(Cmd::Finish),
         };
         match cmd {
-            Some(Cmd::Msg { channel, log_time, publish_time, data }) => match opened.as_mut() {
-                Some((w, ids)) => {
-                    let header = mcap::records::MessageHeader {
-                        channel_id: ids[channel],
-                        sequence: counts[channel] as u32,
-                        log_time,
-                        publish_time,
-                    };
-                    match w.write_to_known_channel(&header, &data) {
-                        Ok(()) => {
-                            counts[channel] += 1;
-                            first = first.min(log_time);
-                            last = last.max(log_time);
-                            dirty = true;
-                            shared.written.fetch_add(1, Ordering::Relaxed);
-                        }
-                        Err(e) => {
-                            shared.fail(io_error(&opts.path, e));
-                            shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-                            opened = None;
+            Some(Cmd::Msg {
+                channel,
+                log_time,
+                publish_time,
+                data,
+            }) => {
+                shared.pending.fetch_sub(1, Ordering::AcqRel);
+                match opened.as_mut() {
+                    Some((w, ids)) => {
+                        let header = mcap::records::MessageHeader {
+                            channel_id: ids[channel],
+                            sequence: counts[channel] as u32,
+                            log_time,
+                            publish_time,
+                        };
+                        match w.write_to_known_channel(&header, &data) {
+                            Ok(()) => {
+                                counts[channel] += 1;
+                                first = first.min(log_time);
+                                last = last.max(log_time);
+                                dirty = true;
+                                shared.written.fetch_add(1, Ordering::Relaxed);
+                            }
+                            Err(e) => {
+                                shared.fail(io_error(&opts.path, e));
+                                shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                                opened = None;
+                            }
                         }
                     }
+                    None => {
+                        shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                    }
                 }
-                None => {
-                    shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-                }
-            },
+            }
             Some(Cmd::Finish) => break,
             None => {}
         }
@@ -378,26 +540,53 @@ fn writer_thread(opts: &RecorderOptions, topics: &[Topic], schemas: &[String], r
         match w.into_inner().into_inner() {
             Ok(f) => {
                 if let Err(e) = f.sync_all() {
-                    shared.fail(format!("cannot sync recording {}: {e}", opts.path.display()));
+                    shared.fail(format!(
+                        "cannot sync recording {}: {e}",
+                        opts.path.display()
+                    ));
                 }
             }
-            Err(e) => shared.fail(format!("cannot write recording {}: {}", opts.path.display(), e.error())),
+            Err(e) => shared.fail(format!(
+                "cannot write recording {}: {}",
+                opts.path.display(),
+                e.error()
+            )),
         }
     }
     counts
 }
 
-fn close(w: &mut McapWriter, opts: &RecorderOptions, topics: &[Topic], counts: &[u64], first: u64, last: u64) -> Result<(), String> {
-    let file_name = opts.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+fn close(
+    w: &mut McapWriter,
+    opts: &RecorderOptions,
+    topics: &[Topic],
+    counts: &[u64],
+    first: u64,
+    last: u64,
+) -> Result<(), String> {
+    let file_name = opts
+        .path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let stats: Vec<metadata::TopicStats> = topics
         .iter()
         .zip(counts)
-        .map(|(t, &count)| metadata::TopicStats { name: &t.name, type_name: t.type_name, qos: t.qos, count })
+        .map(|(t, &count)| metadata::TopicStats {
+            name: &t.name,
+            type_name: t.type_name,
+            qos: t.qos,
+            count,
+        })
         .collect();
     let start = if first == u64::MAX { 0 } else { first };
     let yaml = metadata::serialized_metadata(&file_name, start, last.max(start), &stats);
-    let meta = mcap::records::Metadata { name: "rosbag2".into(), metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml)]) };
-    w.write_metadata(&meta).map_err(|e| io_error(&opts.path, e))?;
+    let meta = mcap::records::Metadata {
+        name: "rosbag2".into(),
+        metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml)]),
+    };
+    w.write_metadata(&meta)
+        .map_err(|e| io_error(&opts.path, e))?;
     w.finish().map_err(|e| io_error(&opts.path, e))?;
     Ok(())
 }

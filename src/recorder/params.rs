@@ -3,7 +3,9 @@
 
 use crate::config::{ParamValue, PlantSettings, PARAMS};
 use crate::interface::Time;
-pub use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::{Parameter, ParameterEvent, ParameterValue};
+pub use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::{
+    Parameter, ParameterEvent, ParameterValue,
+};
 
 // rcl_interfaces/msg/ParameterType constants.
 pub const PARAMETER_NOT_SET: u8 = 0;
@@ -32,7 +34,10 @@ pub fn to_ros(name: &str, value: &ParamValue) -> Parameter {
             v.string_value = s.clone();
         }
     }
-    Parameter { name: name.to_string(), value: v }
+    Parameter {
+        name: name.to_string(),
+        value: v,
+    }
 }
 
 /// The value of a ROS parameter, or an error for types this plant has none of.
@@ -53,7 +58,10 @@ pub fn declared_event(stamp: Time, node: &str, settings: &PlantSettings) -> Para
     ParameterEvent {
         stamp,
         node: node.to_string(),
-        new_parameters: PARAMS.iter().map(|p| to_ros(p.name, &(p.get)(settings))).collect(),
+        new_parameters: PARAMS
+            .iter()
+            .map(|p| to_ros(p.name, &(p.get)(settings)))
+            .collect(),
         ..Default::default()
     }
 }
@@ -74,7 +82,12 @@ mod tests {
 
     #[test]
     fn values_round_trip() {
-        for v in [ParamValue::Bool(true), ParamValue::Integer(-7), ParamValue::Double(0.125), ParamValue::String("ides".into())] {
+        for v in [
+            ParamValue::Bool(true),
+            ParamValue::Integer(-7),
+            ParamValue::Double(0.125),
+            ParamValue::String("ides".into()),
+        ] {
             assert_eq!(from_ros(&to_ros("x", &v)).unwrap(), v);
         }
         let mut p = to_ros("x", &ParamValue::Bool(true));

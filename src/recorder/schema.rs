@@ -169,19 +169,71 @@ string[] string_array_value
 
 /// Every type the node records.
 pub const TYPES: &[MsgType] = &[
-    MsgType { name: TIME, text: TIME_MSG, deps: &[] },
-    MsgType { name: HEADER, text: HEADER_MSG, deps: &[TIME] },
-    MsgType { name: METRICS, text: definitions::METRICS, deps: &[HEADER] },
-    MsgType { name: STATE, text: definitions::STATE, deps: &[HEADER] },
-    MsgType { name: ROAD_PROFILE, text: definitions::ROAD_PROFILE, deps: &[HEADER] },
-    MsgType { name: ACTUATOR_FORCE, text: definitions::ACTUATOR_FORCE, deps: &[HEADER] },
-    MsgType { name: DIAGNOSTIC_ARRAY, text: DIAGNOSTIC_ARRAY_MSG, deps: &[HEADER, DIAGNOSTIC_STATUS] },
-    MsgType { name: DIAGNOSTIC_STATUS, text: DIAGNOSTIC_STATUS_MSG, deps: &[KEY_VALUE] },
-    MsgType { name: KEY_VALUE, text: KEY_VALUE_MSG, deps: &[] },
-    MsgType { name: CLOCK, text: CLOCK_MSG, deps: &[TIME] },
-    MsgType { name: PARAMETER_EVENT, text: PARAMETER_EVENT_MSG, deps: &[TIME, PARAMETER] },
-    MsgType { name: PARAMETER, text: PARAMETER_MSG, deps: &[PARAMETER_VALUE] },
-    MsgType { name: PARAMETER_VALUE, text: PARAMETER_VALUE_MSG, deps: &[] },
+    MsgType {
+        name: TIME,
+        text: TIME_MSG,
+        deps: &[],
+    },
+    MsgType {
+        name: HEADER,
+        text: HEADER_MSG,
+        deps: &[TIME],
+    },
+    MsgType {
+        name: METRICS,
+        text: definitions::METRICS,
+        deps: &[HEADER],
+    },
+    MsgType {
+        name: STATE,
+        text: definitions::STATE,
+        deps: &[HEADER],
+    },
+    MsgType {
+        name: ROAD_PROFILE,
+        text: definitions::ROAD_PROFILE,
+        deps: &[HEADER],
+    },
+    MsgType {
+        name: ACTUATOR_FORCE,
+        text: definitions::ACTUATOR_FORCE,
+        deps: &[HEADER],
+    },
+    MsgType {
+        name: DIAGNOSTIC_ARRAY,
+        text: DIAGNOSTIC_ARRAY_MSG,
+        deps: &[HEADER, DIAGNOSTIC_STATUS],
+    },
+    MsgType {
+        name: DIAGNOSTIC_STATUS,
+        text: DIAGNOSTIC_STATUS_MSG,
+        deps: &[KEY_VALUE],
+    },
+    MsgType {
+        name: KEY_VALUE,
+        text: KEY_VALUE_MSG,
+        deps: &[],
+    },
+    MsgType {
+        name: CLOCK,
+        text: CLOCK_MSG,
+        deps: &[TIME],
+    },
+    MsgType {
+        name: PARAMETER_EVENT,
+        text: PARAMETER_EVENT_MSG,
+        deps: &[TIME, PARAMETER],
+    },
+    MsgType {
+        name: PARAMETER,
+        text: PARAMETER_MSG,
+        deps: &[PARAMETER_VALUE],
+    },
+    MsgType {
+        name: PARAMETER_VALUE,
+        text: PARAMETER_VALUE_MSG,
+        deps: &[],
+    },
 ];
 
 pub fn find(name: &str) -> Option<&'static MsgType> {
@@ -196,7 +248,10 @@ fn short_name(full: &str) -> String {
 /// The ros2msg schema of `name` with all its dependencies, or an error naming the type.
 pub fn ros2msg_schema(name: &str) -> Result<String, String> {
     let root = find(name).ok_or_else(|| {
-        format!("no message definition for '{name}': known are {}", TYPES.iter().map(|t| t.name).collect::<Vec<_>>().join(", "))
+        format!(
+            "no message definition for '{name}': known are {}",
+            TYPES.iter().map(|t| t.name).collect::<Vec<_>>().join(", ")
+        )
     })?;
     let mut out = root.text.trim_end().to_string();
     out.push('\n');
@@ -226,13 +281,15 @@ mod tests {
     /// Field types of a .msg text that are messages (not primitives), as full names.
     fn message_field_types(pkg: &str, text: &str) -> Vec<String> {
         const PRIMITIVES: &[&str] = &[
-            "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-            "int64", "uint64", "string", "wstring",
+            "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+            "int32", "uint32", "int64", "uint64", "string", "wstring",
         ];
         let mut out = Vec::new();
         for line in text.lines() {
             let line = line.split('#').next().unwrap_or("").trim();
-            let Some(ty) = line.split_whitespace().next() else { continue };
+            let Some(ty) = line.split_whitespace().next() else {
+                continue;
+            };
             let base = ty.split('[').next().unwrap_or(ty);
             let base = base.split("<=").next().unwrap_or(base);
             if PRIMITIVES.contains(&base) {
@@ -265,12 +322,19 @@ mod tests {
         let msg_lines: Vec<&str> = s.lines().filter(|l| l.starts_with("MSG: ")).collect();
         assert_eq!(
             msg_lines,
-            ["MSG: std_msgs/Header", "MSG: builtin_interfaces/Time", "MSG: diagnostic_msgs/DiagnosticStatus", "MSG: diagnostic_msgs/KeyValue"]
+            [
+                "MSG: std_msgs/Header",
+                "MSG: builtin_interfaces/Time",
+                "MSG: diagnostic_msgs/DiagnosticStatus",
+                "MSG: diagnostic_msgs/KeyValue"
+            ]
         );
         let sep = "=".repeat(80);
         assert_eq!(s.lines().filter(|l| *l == sep).count(), 4);
         let p = ros2msg_schema(PARAMETER_EVENT).unwrap();
         assert!(p.contains("MSG: rcl_interfaces/ParameterValue\n"));
-        assert!(ros2msg_schema("foo/msg/Bar").unwrap_err().contains("foo/msg/Bar"));
+        assert!(ros2msg_schema("foo/msg/Bar")
+            .unwrap_err()
+            .contains("foo/msg/Bar"));
     }
 }
