@@ -19,7 +19,7 @@ pub use metadata::Qos;
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError, Sender};
@@ -407,12 +407,82 @@ impl Drop for Recorder {
     }
 }
 
-type McapWriter = mcap::Writer<BufWriter<File>>;
+/// The file under the MCAP writer. The first I/O error puts the recorder in its error state;
+/// from then on writes are discarded (positions still advance), so the `mcap` writer never sees
+/// an error mid-record (after one it cannot even be dropped safely) and the caller goes on.
+struct Sink {
+    file: File,
+    shared: Arc<Shared>,
+    path: PathBuf,
+    /// Logical position and length once failed.
+    pos: u64,
+    len: u64,
+    failed: bool,
+}
+
+impl Sink {
+    fn failure(&mut self, what: &str, e: std::io::Error) {
+        if !self.failed {
+            self.failed = true;
+            if let Ok(p) = self.file.stream_position() {
+                self.pos = p;
+                self.len = p;
+            }
+            self.shared.fail(format!(
+                "cannot {what} recording {}: {e}",
+                self.path.display()
+            ));
+        }
+    }
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if !self.failed {
+            match self.file.write(buf) {
+                Ok(n) => return Ok(n),
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Err(e),
+                Err(e) => self.failure("write", e),
+            }
+        }
+        self.pos += buf.len() as u64;
+        self.len = self.len.max(self.pos);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        if !self.failed {
+            if let Err(e) = self.file.flush() {
+                self.failure("write", e);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Seek for Sink {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        if !self.failed {
+            match self.file.seek(to) {
+                Ok(p) => return Ok(p),
+                Err(e) => self.failure("seek in", e),
+            }
+        }
+        self.pos = match to {
+            SeekFrom::Start(p) => p,
+            SeekFrom::Current(d) => self.pos.saturating_add_signed(d),
+            SeekFrom::End(d) => self.len.saturating_add_signed(d),
+        };
+        Ok(self.pos)
+    }
+}
+
+type McapWriter = mcap::Writer<BufWriter<Sink>>;
 
 fn open(
     opts: &RecorderOptions,
     topics: &[Topic],
     schemas: &[String],
+    shared: &Arc<Shared>,
 ) -> Result<(McapWriter, Vec<u16>), String> {
     let path = &opts.path;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -421,13 +491,21 @@ fn open(
     }
     let file = File::create(path)
         .map_err(|e| format!("cannot create recording {}: {e}", path.display()))?;
+    let sink = Sink {
+        file,
+        shared: shared.clone(),
+        path: path.clone(),
+        pos: 0,
+        len: 0,
+        failed: false,
+    };
     let mut w = mcap::WriteOptions::new()
         .profile("ros2")
         .library(concat!("half_car ", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(opts.zstd_level)
         .chunk_size(Some(opts.chunk_size))
-        .create(BufWriter::with_capacity(1 << 16, file))
+        .create(BufWriter::with_capacity(1 << 16, sink))
         .map_err(|e| io_error(path, e))?;
     let mut ids = Vec::with_capacity(topics.len());
     for (t, s) in topics.iter().zip(schemas) {
@@ -457,10 +535,10 @@ fn writer_thread(
     topics: &[Topic],
     schemas: &[String],
     rx: mpsc::Receiver<Cmd>,
-    shared: &Shared,
+    shared: &Arc<Shared>,
 ) -> Vec<u64> {
     let mut counts = vec![0u64; topics.len()];
-    let mut opened = match open(opts, topics, schemas) {
+    let mut opened = match open(opts, topics, schemas, shared) {
         Ok(w) => Some(w),
         Err(e) => {
             shared.fail(e);
@@ -471,6 +549,10 @@ fn writer_thread(
     let mut next_flush = Instant::now() + opts.flush_period;
     let mut dirty = false;
     loop {
+        // Once the file failed, stop writing (the sink discards whatever the writer still has).
+        if shared.failed() {
+            opened = None;
+        }
         let wait = next_flush.saturating_duration_since(Instant::now());
         let cmd = match rx.recv_timeout(wait) {
             Ok(c) => Some(c),
@@ -485,30 +567,26 @@ fn writer_thread(
                 data,
             }) => {
                 shared.pending.fetch_sub(1, Ordering::AcqRel);
-                match opened.as_mut() {
-                    Some((w, ids)) => {
-                        let header = mcap::records::MessageHeader {
-                            channel_id: ids[channel],
-                            sequence: counts[channel] as u32,
-                            log_time,
-                            publish_time,
-                        };
-                        match w.write_to_known_channel(&header, &data) {
-                            Ok(()) => {
-                                counts[channel] += 1;
-                                first = first.min(log_time);
-                                last = last.max(log_time);
-                                dirty = true;
-                                shared.written.fetch_add(1, Ordering::Relaxed);
-                            }
-                            Err(e) => {
-                                shared.fail(io_error(&opts.path, e));
-                                shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-                                opened = None;
-                            }
-                        }
+                let Some((w, ids)) = opened.as_mut() else {
+                    shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                };
+                let header = mcap::records::MessageHeader {
+                    channel_id: ids[channel],
+                    sequence: counts[channel] as u32,
+                    log_time,
+                    publish_time,
+                };
+                match w.write_to_known_channel(&header, &data) {
+                    Ok(()) => {
+                        counts[channel] += 1;
+                        first = first.min(log_time);
+                        last = last.max(log_time);
+                        dirty = true;
+                        shared.written.fetch_add(1, Ordering::Relaxed);
                     }
-                    None => {
+                    Err(e) => {
+                        shared.fail(io_error(&opts.path, e));
                         shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
                     }
                 }
@@ -520,32 +598,34 @@ fn writer_thread(
             if let (Some((w, _)), true) = (opened.as_mut(), dirty) {
                 // Finishing the chunk makes everything so far readable after a crash.
                 match w.flush() {
-                    Ok(()) => {
+                    Ok(()) if !shared.failed() => {
                         shared.flushes.fetch_add(1, Ordering::Relaxed);
                     }
-                    Err(e) => {
-                        shared.fail(io_error(&opts.path, e));
-                        opened = None;
-                    }
+                    Ok(()) => {}
+                    Err(e) => shared.fail(io_error(&opts.path, e)),
                 }
                 dirty = false;
             }
             next_flush = Instant::now() + opts.flush_period;
         }
     }
+    if shared.failed() {
+        opened = None;
+    }
     if let Some((mut w, _)) = opened {
         if let Err(e) = close(&mut w, opts, topics, &counts, first, last) {
             shared.fail(e);
         }
         match w.into_inner().into_inner() {
-            Ok(f) => {
-                if let Err(e) = f.sync_all() {
+            Ok(sink) if !sink.failed => {
+                if let Err(e) = sink.file.sync_all() {
                     shared.fail(format!(
                         "cannot sync recording {}: {e}",
                         opts.path.display()
                     ));
                 }
             }
+            Ok(_) => {}
             Err(e) => shared.fail(format!(
                 "cannot write recording {}: {}",
                 opts.path.display(),
