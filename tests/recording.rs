@@ -63,7 +63,7 @@ fn record_run(
         if !due.is_empty() {
             current = table::apply(&current, &due, Typing::Lenient, true).unwrap();
             sim.set_params(current.params);
-            ch.record_changed(&rec, sim.time(), &due, 2);
+            ch.record_changed(&rec, sim.time(), &due, &current, 2);
         }
         let smp = sim.step().unwrap();
         ch.record_sample(&rec, &smp, &current, 1_000 + sim.steps());

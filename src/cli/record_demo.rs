@@ -97,7 +97,7 @@ pub fn run(a: &RecordDemoArgs) -> Result<()> {
                 .map_err(|e| anyhow!("--set at t = {} s: {e}", sim.time()))?;
             sim.set_params(settings.params);
             ch.retune(&settings);
-            ch.record_changed(&rec, sim.time(), &changes, now_ns());
+            ch.record_changed(&rec, sim.time(), &changes, &settings, now_ns());
         }
         let s = sim.step().map_err(|e| anyhow!("simulation failed: {e}"))?;
         if a.real_time_factor > 0.0 {

@@ -101,15 +101,26 @@ impl PlantChannels {
         );
     }
 
-    /// An accepted batch of changes at simulated time `t`.
+    /// An accepted batch of changes at simulated time `t`: the names changed, with the values
+    /// (and so the types) they now have in `settings` (a `200` given for a double is `200.0`).
     pub fn record_changed(
         &self,
         rec: &Recorder,
         t: f64,
         changes: &[(String, ParamValue)],
+        settings: &PlantSettings,
         log_time: u64,
     ) {
-        self.record_event(rec, &changed_event(stamp(t), &self.node, changes), log_time);
+        let now: Vec<(String, ParamValue)> = changes
+            .iter()
+            .map(|(n, v)| {
+                (
+                    n.clone(),
+                    crate::config::table::find(n).map_or_else(|| v.clone(), |d| (d.get)(settings)),
+                )
+            })
+            .collect();
+        self.record_event(rec, &changed_event(stamp(t), &self.node, &now), log_time);
     }
 
     /// The recorder's own health as a `/diagnostics` entry (level OK, WARN on drops, ERROR on
