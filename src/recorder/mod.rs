@@ -22,7 +22,7 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError, Sender};
+use std::sync::mpsc::{self, Sender, TryRecvError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
@@ -529,6 +529,9 @@ fn io_error(path: &Path, e: mcap::McapError) -> String {
     format!("cannot write recording {}: {e}", path.display())
 }
 
+/// How often the writer thread looks at the queue when it is empty.
+const POLL: Duration = Duration::from_millis(5);
+
 /// The writer thread. Returns the message count per topic.
 fn writer_thread(
     opts: &RecorderOptions,
@@ -553,11 +556,18 @@ fn writer_thread(
         if shared.failed() {
             opened = None;
         }
-        let wait = next_flush.saturating_duration_since(Instant::now());
-        let cmd = match rx.recv_timeout(wait) {
+        // Drain what is queued, then sleep a poll period: a sender never has to wake this
+        // thread (a wake-up per message would cost more than writing the message).
+        let cmd = match rx.try_recv() {
             Ok(c) => Some(c),
-            Err(RecvTimeoutError::Timeout) => None,
-            Err(RecvTimeoutError::Disconnected) => Some(Cmd::Finish),
+            Err(TryRecvError::Empty) => {
+                let wait = next_flush
+                    .saturating_duration_since(Instant::now())
+                    .min(POLL);
+                std::thread::sleep(wait);
+                None
+            }
+            Err(TryRecvError::Disconnected) => Some(Cmd::Finish),
         };
         match cmd {
             Some(Cmd::Msg {
