@@ -24,7 +24,7 @@ pub enum RoadArg {
     Csv(PathBuf),
 }
 
-pub const ROAD_HELP: &str = "Road: iso:A..H (ISO 8608 class geometric mean), gq:64e-6 (Gq(n0) in m^3), harmonic:0.04@1.5 (amplitude m @ frequency Hz) or csv:PATH (columns t, zf[, zr]). Default: gq:64e-6, the study's road (which it calls class C; it is the class B mean)";
+pub const ROAD_HELP: &str = "Road: iso:A..H (ISO 8608 class geometric mean), gq:64e-6 (Gq(n0) in m^3), harmonic:0.04@1.5 (amplitude m @ frequency Hz) or csv:PATH (columns t, zf[, zr]) / file:REC.mcap (the road of a recording). Default: gq:64e-6, the study's road (which it calls class C; it is the class B mean)";
 
 impl std::str::FromStr for RoadArg {
     type Err = String;
@@ -42,7 +42,8 @@ impl std::str::FromStr for RoadArg {
                 let (a, f) = rest.split_once('@').ok_or_else(|| format!("harmonic road '{s}': write harmonic:AMPLITUDE@FREQUENCY, e.g. harmonic:0.04@1.5"))?;
                 Ok(RoadArg::Harmonic { amplitude: num(a, "amplitude")?, frequency: num(f, "frequency")? })
             }
-            "csv" if !rest.is_empty() => Ok(RoadArg::Csv(PathBuf::from(rest))),
+            // `file:` reads the same way; a `.mcap` recording replays its recorded road.
+            "csv" | "file" if !rest.is_empty() => Ok(RoadArg::Csv(PathBuf::from(rest))),
             _ => Err(format!("road '{s}' not understood: {ROAD_HELP}")),
         }
     }

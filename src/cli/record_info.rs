@@ -25,12 +25,18 @@ fn utc(ns: u64) -> String {
 }
 
 fn size(bytes: u64) -> String {
-    match bytes {
-        b if b >= 1 << 30 => format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64),
-        b if b >= 1 << 20 => format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64),
-        b if b >= 1 << 10 => format!("{:.1} KiB", b as f64 / 1024.0),
-        b => format!("{b} B"),
+    let mut v = bytes as f64;
+    for unit in ["B", "KiB", "MiB"] {
+        if v < 1024.0 {
+            return if unit == "B" {
+                format!("{bytes} B")
+            } else {
+                format!("{v:.1} {unit}")
+            };
+        }
+        v /= 1024.0;
     }
+    format!("{v:.1} GiB")
 }
 
 pub fn run(a: &RecordInfoArgs) -> Result<()> {
@@ -70,18 +76,9 @@ pub fn run(a: &RecordInfoArgs) -> Result<()> {
             "absent"
         }
     );
-    let w = rec
-        .channels
-        .iter()
-        .map(|c| c.topic.len())
-        .max()
-        .unwrap_or(0);
-    let wt = rec
-        .channels
-        .iter()
-        .map(|c| c.type_name.len())
-        .max()
-        .unwrap_or(0);
+    let (w, wt) = rec.channels.iter().fold((0, 0), |(w, wt), c| {
+        (w.max(c.topic.len()), wt.max(c.type_name.len()))
+    });
     for (i, c) in rec.channels.iter().enumerate() {
         println!(
             "{}Topic: {:<w$} | Type: {:<wt$} | Count: {:>8} | Serialization Format: {}",

@@ -3,30 +3,36 @@
 
 use crate::interface::{stamp, Header, Metrics, State};
 use crate::metrics::Indicators;
-use crate::physics::{AbsorberKind, HalfCarInputs, HalfCarState, Ix, N_STATES};
+use crate::physics::{AbsorberKind, HalfCarInputs, HalfCarState};
 use crate::sim::Sample;
+
+fn header(t: f64, frame_id: &str) -> Header {
+    Header {
+        stamp: stamp(t),
+        frame_id: frame_id.to_string(),
+    }
+}
 
 /// `State` of a sample, stamped with its simulated time.
 pub fn state_msg(s: &Sample, kind: AbsorberKind, frame_id: &str) -> State {
-    let x = &s.state;
+    // The state array in the order of `Ix` (a test checks the round trip through `state_of`).
+    let [body_z, body_pitch, front_wheel_z, rear_wheel_z, body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_z, rear_node_z, front_node_vz, rear_node_vz] =
+        s.state;
     State {
-        header: Header {
-            stamp: stamp(s.t),
-            frame_id: frame_id.to_string(),
-        },
+        header: header(s.t, frame_id),
         absorber: kind.name().to_string(),
-        body_z: x[Ix::ZS],
-        body_pitch: x[Ix::PHI],
-        front_wheel_z: x[Ix::ZUF],
-        rear_wheel_z: x[Ix::ZUR],
-        front_node_z: x[Ix::ZBF],
-        rear_node_z: x[Ix::ZBR],
-        body_vz: x[Ix::VZS],
-        body_pitch_rate: x[Ix::VPHI],
-        front_wheel_vz: x[Ix::VUF],
-        rear_wheel_vz: x[Ix::VUR],
-        front_node_vz: x[Ix::VBF],
-        rear_node_vz: x[Ix::VBR],
+        body_z,
+        body_pitch,
+        front_wheel_z,
+        rear_wheel_z,
+        front_node_z,
+        rear_node_z,
+        body_vz,
+        body_pitch_rate,
+        front_wheel_vz,
+        rear_wheel_vz,
+        front_node_vz,
+        rear_node_vz,
         front_road_z: s.inputs.road[0],
         rear_road_z: s.inputs.road[1],
         front_actuator_force: s.inputs.actuator[0],
@@ -45,10 +51,7 @@ pub fn metrics_msg(
 ) -> Metrics {
     let i = &s.indicators;
     Metrics {
-        header: Header {
-            stamp: stamp(s.t),
-            frame_id: frame_id.to_string(),
-        },
+        header: header(s.t, frame_id),
         absorber: kind.name().to_string(),
         body_vertical_accel: i.bva,
         body_pitch_accel: i.bpa,
@@ -81,22 +84,54 @@ pub fn metrics_indicators(m: &Metrics) -> Indicators {
 /// The model's state array and inputs as a `State` message carries them (inverse of
 /// [`state_msg`]).
 pub fn state_of(s: &State) -> (HalfCarState, HalfCarInputs) {
-    let mut x = [0.0; N_STATES];
-    x[Ix::ZS] = s.body_z;
-    x[Ix::PHI] = s.body_pitch;
-    x[Ix::ZUF] = s.front_wheel_z;
-    x[Ix::ZUR] = s.rear_wheel_z;
-    x[Ix::ZBF] = s.front_node_z;
-    x[Ix::ZBR] = s.rear_node_z;
-    x[Ix::VZS] = s.body_vz;
-    x[Ix::VPHI] = s.body_pitch_rate;
-    x[Ix::VUF] = s.front_wheel_vz;
-    x[Ix::VUR] = s.rear_wheel_vz;
-    x[Ix::VBF] = s.front_node_vz;
-    x[Ix::VBR] = s.rear_node_vz;
+    // In the order of `Ix` (a test checks the round trip through `state_msg`).
+    let x: HalfCarState = [
+        s.body_z,
+        s.body_pitch,
+        s.front_wheel_z,
+        s.rear_wheel_z,
+        s.body_vz,
+        s.body_pitch_rate,
+        s.front_wheel_vz,
+        s.rear_wheel_vz,
+        s.front_node_z,
+        s.rear_node_z,
+        s.front_node_vz,
+        s.rear_node_vz,
+    ];
     let u = HalfCarInputs {
         road: [s.front_road_z, s.rear_road_z],
         actuator: [s.front_actuator_force, s.rear_actuator_force],
     };
     (x, u)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{HalfCarParams, N_STATES};
+    use crate::road::RoadSpec;
+    use crate::sim::RunSpec;
+
+    #[test]
+    fn state_message_round_trips_to_the_model_state() {
+        let spec = RunSpec {
+            params: HalfCarParams::defaults(AbsorberKind::Ides),
+            speed: 15.0,
+            road: RoadSpec::study_default(),
+            seed: 1,
+            dt: 1e-3,
+        };
+        let mut sim = spec.build();
+        let mut smp = sim.step().unwrap();
+        // Distinct values everywhere so that a swapped field shows.
+        for (i, v) in smp.state.iter_mut().enumerate() {
+            *v = (i + 1) as f64 * 0.125;
+        }
+        smp.inputs.actuator = [3.0, -4.0];
+        let (x, u) = state_of(&state_msg(&smp, AbsorberKind::Ides, "f"));
+        assert_eq!(x.len(), N_STATES);
+        assert_eq!(x, smp.state);
+        assert_eq!(u, smp.inputs);
+    }
 }

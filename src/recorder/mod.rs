@@ -260,13 +260,7 @@ impl Recorder {
 
     /// Queue one CDR message. Never blocks (unless [`RecorderOptions::wait_when_full`]);
     /// returns false if it was dropped (queue full or recorder failed).
-    pub fn record(
-        &self,
-        channel: ChannelId,
-        log_time: u64,
-        publish_time: u64,
-        data: Vec<u8>,
-    ) -> bool {
+    pub fn record(&self, ch: ChannelId, log_time: u64, pub_time: u64, data: Vec<u8>) -> bool {
         if self.shared.pending.load(Ordering::Acquire) >= self.queue {
             if !self.wait_when_full {
                 self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
@@ -277,22 +271,19 @@ impl Recorder {
                 std::thread::sleep(Duration::from_micros(50));
             }
         }
-        self.enqueue(channel, log_time, publish_time, data)
+        self.record_always(ch, log_time, pub_time, data)
     }
 
     /// Queue a rare message that must not be lost (a parameter event) past the queue bound.
     /// Never blocks.
     pub fn record_always(
         &self,
-        channel: ChannelId,
+        ch: ChannelId,
         log_time: u64,
-        publish_time: u64,
+        pub_time: u64,
         data: Vec<u8>,
     ) -> bool {
-        self.enqueue(channel, log_time, publish_time, data)
-    }
-
-    fn enqueue(&self, channel: ChannelId, log_time: u64, publish_time: u64, data: Vec<u8>) -> bool {
+        let (channel, publish_time) = (ch, pub_time);
         if channel.0 >= self.topics.len() || self.shared.failed() {
             self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
             return false;
@@ -323,23 +314,12 @@ impl Recorder {
         publish_time: u64,
         msg: &T,
     ) -> bool {
-        self.encoded(channel, msg)
+        self.encode(channel, msg)
             .is_some_and(|b| self.record(channel, log_time, publish_time, b))
     }
 
-    /// Encode `msg` as CDR and queue it past the bound ([`Recorder::record_always`]).
-    pub fn record_msg_always<T: serde::Serialize>(
-        &self,
-        channel: ChannelId,
-        log_time: u64,
-        publish_time: u64,
-        msg: &T,
-    ) -> bool {
-        self.encoded(channel, msg)
-            .is_some_and(|b| self.record_always(channel, log_time, publish_time, b))
-    }
-
-    fn encoded<T: serde::Serialize>(&self, channel: ChannelId, msg: &T) -> Option<Vec<u8>> {
+    /// `msg` as CDR for `channel`; an encoding failure puts the recorder in its error state.
+    pub fn encode<T: serde::Serialize>(&self, channel: ChannelId, msg: &T) -> Option<Vec<u8>> {
         crate::interface::cdr::encode(msg)
             .map_err(|e| {
                 self.shared.fail(format!(

@@ -88,7 +88,9 @@ impl PlantChannels {
     /// A parameter event (as published on `/parameter_events`).
     pub fn record_event(&self, rec: &Recorder, ev: &ParameterEvent, log_time: u64) {
         if let Some(ch) = self.params {
-            rec.record_msg_always(ch, log_time, ns(&ev.stamp), ev);
+            if let Some(bytes) = rec.encode(ch, ev) {
+                rec.record_always(ch, log_time, ns(&ev.stamp), bytes);
+            }
         }
     }
 
