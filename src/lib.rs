@@ -16,4 +16,5 @@ pub mod physics;
 pub mod plot;
 pub mod recorder;
 pub mod road;
+pub mod ros;
 pub mod sim;
