@@ -6,20 +6,21 @@ use crate::metrics::Indicators;
 use crate::physics::{AbsorberKind, HalfCarInputs, HalfCarState};
 use crate::sim::Sample;
 
-fn header(t: f64, frame_id: &str) -> Header {
+/// A header stamped with simulated time `t` (s).
+pub fn header(t: f64, frame_id: &str) -> Header {
     Header {
         stamp: stamp(t),
         frame_id: frame_id.to_string(),
     }
 }
 
-/// `State` of a sample, stamped with its simulated time.
-pub fn state_msg(s: &Sample, kind: AbsorberKind, frame_id: &str) -> State {
+/// `State` of a sample.
+pub fn state_msg(s: &Sample, kind: AbsorberKind, header: Header) -> State {
     // The state array in the order of `Ix` (a test checks the round trip through `state_of`).
     let [body_z, body_pitch, front_wheel_z, rear_wheel_z, body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_z, rear_node_z, front_node_vz, rear_node_vz] =
         s.state;
     State {
-        header: header(s.t, frame_id),
+        header,
         absorber: kind.name().to_string(),
         body_z,
         body_pitch,
@@ -42,16 +43,10 @@ pub fn state_msg(s: &Sample, kind: AbsorberKind, frame_id: &str) -> State {
 }
 
 /// `Metrics` of a sample with the sliding-window RMS `window` over `window_s` seconds.
-pub fn metrics_msg(
-    s: &Sample,
-    kind: AbsorberKind,
-    frame_id: &str,
-    window: &Indicators,
-    window_s: f64,
-) -> Metrics {
+pub fn metrics_msg(s: &Sample, kind: AbsorberKind, header: Header, window: &Indicators, window_s: f64) -> Metrics {
     let i = &s.indicators;
     Metrics {
-        header: header(s.t, frame_id),
+        header,
         absorber: kind.name().to_string(),
         body_vertical_accel: i.bva,
         body_pitch_accel: i.bpa,
@@ -129,7 +124,7 @@ mod tests {
             *v = (i + 1) as f64 * 0.125;
         }
         smp.inputs.actuator = [3.0, -4.0];
-        let (x, u) = state_of(&state_msg(&smp, AbsorberKind::Ides, "f"));
+        let (x, u) = state_of(&state_msg(&smp, AbsorberKind::Ides, header(smp.t, "f")));
         assert_eq!(x.len(), N_STATES);
         assert_eq!(x, smp.state);
         assert_eq!(u, smp.inputs);

@@ -2,7 +2,7 @@
 //! parameter events, on the channels of [`super::node_topics`]. The node and the batch driver
 //! both go through this, so their recordings have the same shape.
 
-use super::messages::{metrics_msg, state_msg};
+use super::messages::{header, metrics_msg, state_msg};
 use super::params::{changed_event, declared_event, ParameterEvent};
 use super::{schema, ChannelId, Recorder};
 use crate::config::{ParamValue, PlantSettings};
@@ -70,14 +70,14 @@ impl PlantChannels {
         let pub_time = ns(&stamp(s.t));
         self.window.push(&s.indicators);
         if let Some(ch) = self.state {
-            rec.record_msg(ch, log_time, pub_time, &state_msg(s, kind, &self.frame_id));
+            rec.record_msg(ch, log_time, pub_time, &state_msg(s, kind, header(s.t, &self.frame_id)));
         }
         if let Some(ch) = self.metrics {
             rec.record_msg(
                 ch,
                 log_time,
                 pub_time,
-                &metrics_msg(s, kind, &self.frame_id, &self.window.rms(), self.window_s),
+                &metrics_msg(s, kind, header(s.t, &self.frame_id), &self.window.rms(), self.window_s),
             );
         }
         if let Some(ch) = self.clock {

@@ -76,6 +76,8 @@ pub struct Counters {
     pub integration_faults: u64,
     pub publish_errors: u64,
     pub sink_dropped: u64,
+    /// Why the recorder stopped (empty while it records or when there is none).
+    pub sink_error: String,
     pub last_fault: String,
 }
 
@@ -155,6 +157,7 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, overruns_in_
         ("integration_faults", c.integration_faults.to_string()),
         ("publish_errors", c.publish_errors.to_string()),
         ("recorder_dropped", c.sink_dropped.to_string()),
+        ("recorder_error", c.sink_error.clone()),
         ("last_fault", c.last_fault.clone()),
     ];
     if let Some(d) = snap.drift_s {
@@ -162,6 +165,8 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, overruns_in_
     }
     let (level, message) = if c.integration_faults > 0 {
         (DiagnosticStatus::ERROR, format!("integration fault: {}", c.last_fault))
+    } else if !c.sink_error.is_empty() {
+        (DiagnosticStatus::ERROR, format!("recording stopped: {}", c.sink_error))
     } else if overruns_in_window > 0 || rejected_in_window > 0 {
         (DiagnosticStatus::WARN, format!("{overruns_in_window} overruns, {rejected_in_window} rejected inputs in the last window"))
     } else {

@@ -7,4 +7,5 @@ pub mod diagnostics;
 pub mod node;
 pub mod params;
 pub mod plant_loop;
+pub mod record;
 pub mod sink;

@@ -61,6 +61,7 @@ pub struct TopicNames {
     pub actuator_force: String,
     pub diagnostics: String,
     pub clock: String,
+    pub parameter_events: String,
 }
 
 impl TopicNames {
@@ -72,6 +73,7 @@ impl TopicNames {
             actuator_force: a.resolve("~/actuator_force"),
             diagnostics: a.resolve("/diagnostics"),
             clock: a.resolve("/clock"),
+            parameter_events: "/parameter_events".to_string(),
         }
     }
 }
@@ -139,6 +141,12 @@ impl PlantIo for DdsIo {
     }
     fn sink_dropped(&self) -> u64 {
         self.sink.as_ref().map_or(0, |s| s.dropped())
+    }
+    fn record_parameter_event(&mut self, ev: &ParameterEvent) {
+        self.tap(|n| &n.parameter_events, "rcl_interfaces/msg/ParameterEvent", Some(&ev.stamp), ev);
+    }
+    fn sink_error(&self) -> Option<String> {
+        self.sink.as_ref().and_then(|s| s.error())
     }
 }
 
@@ -327,6 +335,13 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
 
     let stop = stop_on_signals()?;
 
+    // The recorder (record.enabled) unless the embedder brought its own sink.
+    let recorder = match (&extras.sink, settings.record_enabled) {
+        (None, true) => Some(super::record::start(&settings, &names)),
+        _ => None,
+    };
+    let sink = extras.sink.or_else(|| recorder.as_ref().map(|r| Box::new(super::record::RecorderSink::new(r.clone())) as Box<dyn MessageSink>));
+
     let (context, mut node) = create_node(args)?;
 
     let t_metrics = topic(&node, &names.metrics, "half_car_msgs", "Metrics")?;
@@ -345,7 +360,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         road: node.create_subscription(&t_road, None).map_err(se)?,
         actuator: node.create_subscription(&t_act, None).map_err(se)?,
         names: names.clone(),
-        sink: extras.sink,
+        sink,
     };
 
     let (retune_tx, retune_rx) = channel::<Retune>();
@@ -425,6 +440,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     }
     param_stop.store(true, Ordering::Relaxed);
     let _ = param_thread.join();
+    if let Some(r) = recorder {
+        emit(super::record::finish(r));
+    }
     drop(rosout);
     leave_graph(context, node, spin_thread);
     Ok(summary)

@@ -9,10 +9,10 @@ use super::diagnostics::{self, Counters, Histogram, Snapshot, Window};
 use crate::config::{PlantSettings, RoadSource};
 use crate::interface::{ActuatorForce, Header, Metrics, RoadProfile, State, Time};
 use crate::metrics::WindowRms;
-use crate::physics::Ix;
 use crate::road::{AnyRoad, ProfileRoad, RoadSamples, RoadSpec};
 use crate::sim::{Sample, Simulation};
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
+use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::ParameterEvent;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
@@ -113,6 +113,14 @@ pub trait PlantIo {
     /// Messages a recorder sink had to drop so far.
     fn sink_dropped(&self) -> u64 {
         0
+    }
+    /// Hand a parameter event to the recorder sink only (the parameter thread publishes its
+    /// own on DDS). The loop stamps it with the time the change took effect: samples after it
+    /// ran with the new values, which is what `half_car analyze` splits segments on.
+    fn record_parameter_event(&mut self, _ev: &ParameterEvent) {}
+    /// Why the recorder sink stopped, if it did (an unwritable path, a full disk).
+    fn sink_error(&self) -> Option<String> {
+        None
     }
 }
 
@@ -259,6 +267,11 @@ impl<I: PlantIo> PlantLoop<I> {
 
     fn apply(&mut self, r: Retune) {
         let old = std::mem::replace(&mut self.settings, r.settings);
+        let changed = super::params::changed(&old, &self.settings);
+        if !changed.is_empty() {
+            let ev = super::params::event(&self.name, self.stamp(self.sim.time()), Vec::new(), changed);
+            self.io.record_parameter_event(&ev);
+        }
         let new = &self.settings;
         if old.params != new.params {
             self.sim.set_params(new.params);
@@ -346,49 +359,12 @@ impl<I: PlantIo> PlantLoop<I> {
     }
 
     fn publish(&mut self, s: &Sample) {
+        use crate::recorder::messages::{metrics_msg, state_msg};
         let header = Header { stamp: self.stamp(s.t), frame_id: self.frame_id.clone() };
-        let absorber = self.settings.params.kind.name().to_string();
-        let i = &s.indicators;
-        let r = self.window.rms();
-        let m = Metrics {
-            header: header.clone(),
-            absorber: absorber.clone(),
-            body_vertical_accel: i.bva,
-            body_pitch_accel: i.bpa,
-            front_suspension_deflection: i.sdf,
-            rear_suspension_deflection: i.sdr,
-            front_dynamic_tire_load: i.dtlf,
-            rear_dynamic_tire_load: i.dtlr,
-            body_vertical_accel_rms: r.bva,
-            body_pitch_accel_rms: r.bpa,
-            front_suspension_deflection_rms: r.sdf,
-            rear_suspension_deflection_rms: r.sdr,
-            front_dynamic_tire_load_rms: r.dtlf,
-            rear_dynamic_tire_load_rms: r.dtlr,
-            rms_window: self.window.len() as f64 * self.sim.dt(),
-        };
-        let x = &s.state;
-        let st = State {
-            header,
-            absorber,
-            body_z: x[Ix::ZS],
-            body_pitch: x[Ix::PHI],
-            front_wheel_z: x[Ix::ZUF],
-            rear_wheel_z: x[Ix::ZUR],
-            front_node_z: x[Ix::ZBF],
-            rear_node_z: x[Ix::ZBR],
-            body_vz: x[Ix::VZS],
-            body_pitch_rate: x[Ix::VPHI],
-            front_wheel_vz: x[Ix::VUF],
-            rear_wheel_vz: x[Ix::VUR],
-            front_node_vz: x[Ix::VBF],
-            rear_node_vz: x[Ix::VBR],
-            front_road_z: s.inputs.road[0],
-            rear_road_z: s.inputs.road[1],
-            front_actuator_force: s.inputs.actuator[0],
-            rear_actuator_force: s.inputs.actuator[1],
-            substeps: s.substeps,
-        };
+        let kind = self.settings.params.kind;
+        let window_s = self.window.len() as f64 * self.sim.dt();
+        let m = metrics_msg(s, kind, header.clone(), &self.window.rms(), window_s);
+        let st = state_msg(s, kind, header);
         let stamp = st.header.stamp.clone();
         let mut errs = 0;
         errs += self.io.publish_metrics(&m).is_err() as u64;
@@ -413,6 +389,8 @@ impl<I: PlantIo> PlantLoop<I> {
         if !self.settings.sim_time {
             self.time_base_ns = wall_ns();
         }
+        let declared = super::params::event(&self.name, self.stamp(self.sim.time()), super::params::all(&self.settings), Vec::new());
+        self.io.record_parameter_event(&declared);
         let mut seg = self.segment(start_ns);
         let mut hist = Histogram::default();
         let mut diag_window = Window::default();
@@ -541,6 +519,11 @@ impl<I: PlantIo> PlantLoop<I> {
 
     fn publish_diagnostics_now(&mut self, w: &mut Window, overruns: u64, rejected: u64, drift: Option<f64>, rtf: f64) {
         self.counters.sink_dropped = self.io.sink_dropped();
+        let sink_error = self.io.sink_error().unwrap_or_default();
+        if sink_error != self.counters.sink_error {
+            self.say(Level::Error, format!("recording stopped: {sink_error}"));
+            self.counters.sink_error = sink_error;
+        }
         let header = Header { stamp: self.stamp(self.sim.time()), frame_id: String::new() };
         let mode = mode_name(&self.settings);
         let snap = Snapshot {

@@ -26,6 +26,10 @@ pub trait MessageSink: Send {
     fn dropped(&self) -> u64 {
         0
     }
+    /// Why it stopped taking messages, if it did (reported in /diagnostics and the log).
+    fn error(&self) -> Option<String> {
+        None
+    }
 }
 
 /// A bounded channel to a consumer thread; full means dropped, never blocked.
