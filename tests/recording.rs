@@ -61,9 +61,10 @@ fn record_run(
             .map(|(_, n, v)| (n.to_string(), v.clone()))
             .collect();
         if !due.is_empty() {
-            current = table::apply(&current, &due, Typing::Lenient, true).unwrap();
+            let next = table::apply(&current, &due, Typing::Lenient, true).unwrap();
+            ch.record_changed(&rec, sim.time(), &current, &next, 2);
+            current = next;
             sim.set_params(current.params);
-            ch.record_changed(&rec, sim.time(), &due, &current, 2);
         }
         let smp = sim.step().unwrap();
         ch.record_sample(&rec, &smp, &current, 1_000 + sim.steps());

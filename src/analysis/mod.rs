@@ -13,10 +13,11 @@ use crate::interface::{self, cdr, Metrics, RoadProfile, State};
 use crate::metrics::{Indicators, RunningRms};
 use crate::physics::HalfCar;
 use crate::recorder::messages::state_of;
-use crate::recorder::params::{self, ParameterEvent};
 use crate::recorder::schema;
 use crate::road::RoadSamples;
+use crate::ros::params;
 use anyhow::{anyhow, bail, Result};
+use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::ParameterEvent;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -214,14 +215,14 @@ pub fn parameter_timeline(rec: &Recording) -> Result<Vec<ParamEpoch>> {
                 node = Some(e.node.as_str());
                 e.new_parameters
                     .iter()
-                    .map(|p| Ok((p.name.clone(), params::from_ros(p)?)))
+                    .map(|p| Ok((p.name.clone(), params::from_ros(&p.name, &p.value)?)))
                     .collect::<Result<_, String>>()
             }
             Some(n) if n == e.node => e
                 .new_parameters
                 .iter()
                 .chain(&e.changed_parameters)
-                .map(|p| Ok((p.name.clone(), params::from_ros(p)?)))
+                .map(|p| Ok((p.name.clone(), params::from_ros(&p.name, &p.value)?)))
                 .collect::<Result<_, String>>(),
             _ => continue,
         }

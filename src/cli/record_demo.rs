@@ -93,11 +93,12 @@ pub fn run(a: &RecordDemoArgs) -> Result<()> {
             changes.push((n, v));
         }
         if !changes.is_empty() {
-            settings = table::apply(&settings, &changes, Typing::Lenient, true)
+            let next = table::apply(&settings, &changes, Typing::Lenient, true)
                 .map_err(|e| anyhow!("--set at t = {} s: {e}", sim.time()))?;
+            ch.record_changed(&rec, sim.time(), &settings, &next, now_ns());
+            settings = next;
             sim.set_params(settings.params);
             ch.retune(&settings);
-            ch.record_changed(&rec, sim.time(), &changes, &settings, now_ns());
         }
         let s = sim.step().map_err(|e| anyhow!("simulation failed: {e}"))?;
         if a.real_time_factor > 0.0 {

@@ -11,7 +11,6 @@
 
 pub mod messages;
 pub mod metadata;
-pub mod params;
 pub mod plant;
 pub mod schema;
 

@@ -3,15 +3,16 @@
 //! both go through this, so their recordings have the same shape.
 
 use super::messages::{header, metrics_msg, state_msg};
-use super::params::{changed_event, declared_event, ParameterEvent};
 use super::{schema, ChannelId, Recorder};
-use crate::config::{ParamValue, PlantSettings};
+use crate::config::PlantSettings;
 use crate::interface::{stamp, Time};
 use crate::metrics::WindowRms;
+use crate::ros::params::{all, event};
 use crate::sim::Sample;
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::{
     DiagnosticArray, DiagnosticStatus, KeyValue,
 };
+use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::ParameterEvent;
 use ros2_interfaces_jazzy_serde::rosgraph_msgs::msg::Clock;
 
 /// The channels a plant records on, plus the sliding RMS its `Metrics` carry.
@@ -70,14 +71,25 @@ impl PlantChannels {
         let pub_time = ns(&stamp(s.t));
         self.window.push(&s.indicators);
         if let Some(ch) = self.state {
-            rec.record_msg(ch, log_time, pub_time, &state_msg(s, kind, header(s.t, &self.frame_id)));
+            rec.record_msg(
+                ch,
+                log_time,
+                pub_time,
+                &state_msg(s, kind, header(s.t, &self.frame_id)),
+            );
         }
         if let Some(ch) = self.metrics {
             rec.record_msg(
                 ch,
                 log_time,
                 pub_time,
-                &metrics_msg(s, kind, header(s.t, &self.frame_id), &self.window.rms(), self.window_s),
+                &metrics_msg(
+                    s,
+                    kind,
+                    header(s.t, &self.frame_id),
+                    &self.window.rms(),
+                    self.window_s,
+                ),
             );
         }
         if let Some(ch) = self.clock {
@@ -98,31 +110,29 @@ impl PlantChannels {
     pub fn record_declared(&self, rec: &Recorder, t: f64, settings: &PlantSettings, log_time: u64) {
         self.record_event(
             rec,
-            &declared_event(stamp(t), &self.node, settings),
+            &event(&self.node, stamp(t), all(settings), Vec::new()),
             log_time,
         );
     }
 
-    /// An accepted batch of changes at simulated time `t`: the names changed, with the values
-    /// (and so the types) they now have in `settings` (a `200` given for a double is `200.0`).
+    /// An accepted change at simulated time `t`: every parameter whose value differs between
+    /// `old` and `new`, as the node reports it (`ros::params::changed`).
     pub fn record_changed(
         &self,
         rec: &Recorder,
         t: f64,
-        changes: &[(String, ParamValue)],
-        settings: &PlantSettings,
+        old: &PlantSettings,
+        new: &PlantSettings,
         log_time: u64,
     ) {
-        let now: Vec<(String, ParamValue)> = changes
-            .iter()
-            .map(|(n, v)| {
-                (
-                    n.clone(),
-                    crate::config::table::find(n).map_or_else(|| v.clone(), |d| (d.get)(settings)),
-                )
-            })
-            .collect();
-        self.record_event(rec, &changed_event(stamp(t), &self.node, &now), log_time);
+        let changed = crate::ros::params::changed(old, new);
+        if !changed.is_empty() {
+            self.record_event(
+                rec,
+                &event(&self.node, stamp(t), Vec::new(), changed),
+                log_time,
+            );
+        }
     }
 
     /// The recorder's own health as a `/diagnostics` entry (level OK, WARN on drops, ERROR on

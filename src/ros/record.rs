@@ -20,7 +20,14 @@ pub fn start(settings: &PlantSettings, names: &TopicNames) -> Arc<Recorder> {
         Topic::new(&names.diagnostics, schema::DIAGNOSTIC_ARRAY, Qos::DEFAULT),
         Topic::new(&names.clock, schema::CLOCK, Qos::DEFAULT),
         // rclcpp offers /parameter_events reliable, keep-last 1000.
-        Topic::new(&names.parameter_events, schema::PARAMETER_EVENT, Qos { depth: 1000, ..Qos::DEFAULT }),
+        Topic::new(
+            &names.parameter_events,
+            schema::PARAMETER_EVENT,
+            Qos {
+                depth: 1000,
+                ..Qos::DEFAULT
+            },
+        ),
     ];
     let mut opts = RecorderOptions::new(resolve_path(&settings.record_path));
     opts.wait_when_full = settings.sim_time && settings.real_time_factor == 0.0;
@@ -36,15 +43,24 @@ pub fn finish(rec: Arc<Recorder>) -> LogLine {
             let s = r.finish();
             let st = &s.status;
             match &st.error {
-                Some(e) => LogLine { level: Level::Error, text: format!("recording {path} failed: {e}") },
+                Some(e) => LogLine {
+                    level: Level::Error,
+                    text: format!("recording {path} failed: {e}"),
+                },
                 None => LogLine {
                     level: Level::Info,
-                    text: format!("recorded {path}: {} messages, {} dropped (queue full)", st.written, st.dropped_full),
+                    text: format!(
+                        "recorded {path}: {} messages, {} dropped (queue full)",
+                        st.written, st.dropped_full
+                    ),
                 },
             }
         }
         // Still shared: the last owner's drop finishes the file.
-        Err(_) => LogLine { level: Level::Warn, text: format!("recording {path} is closed by its last user") },
+        Err(_) => LogLine {
+            level: Level::Warn,
+            text: format!("recording {path} is closed by its last user"),
+        },
     }
 }
 
@@ -72,7 +88,8 @@ impl MessageSink for RecorderSink {
         };
         if m.type_name == schema::PARAMETER_EVENT {
             // Rare, and the analysis needs every one: past the queue bound.
-            self.rec.record_always(ch, m.log_time_ns, m.publish_time_ns, m.cdr);
+            self.rec
+                .record_always(ch, m.log_time_ns, m.publish_time_ns, m.cdr);
         } else {
             self.rec.record(ch, m.log_time_ns, m.publish_time_ns, m.cdr);
         }

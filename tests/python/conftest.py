@@ -77,7 +77,9 @@ def start_node(ros, tmp_path):
         assert NODE_BIN.exists(), f"{NODE_BIN} missing: cargo build --release --bins"
         log_path = tmp_path / f"node{len(started)}.log"
         log = open(log_path, "w")
-        proc = subprocess.Popen([str(NODE_BIN), "--ros-args", "-p", "status_period_s:=1.0", *ros_args],
+        # Recordings (record.enabled defaults to true) go to the test's folder, not the repo.
+        rec = f"record.path:={tmp_path / f'node{len(started)}.mcap'}"
+        proc = subprocess.Popen([str(NODE_BIN), "--ros-args", "-p", "status_period_s:=1.0", "-p", rec, *ros_args],
                                 stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
         n = NodeProcess(proc, fqn, log_path)
         started.append(n)

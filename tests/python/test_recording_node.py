@@ -1,0 +1,57 @@
+"""The node's own recordings: in sim time as fast as possible they analyse to exactly what
+`half_car simulate` gives for the same settings; a wall-clock run with a parameter change
+ended by SIGTERM leaves a complete file that both readers decode, split at the change."""
+import json
+import time
+
+from conftest import call, spin_for
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParametersAtomically
+
+from _recording import half_car, mcap_messages, ns, rosbags_messages
+
+RMS = ["bva_rms", "bpa_rms", "sdf_rms", "sdr_rms", "dtlf_rms", "dtlr_rms"]
+
+
+def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
+    path = tmp_path / "det.mcap"
+    n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
+                   "-p", "stop_after_s:=4.0", "-p", "road.seed:=5", "-p", "absorber:=ines",
+                   "-p", f"record.path:={path}", wait=False)
+    assert n.proc.wait(timeout=120) == 0, n.log()
+    assert "recorded" in n.log() and "0 dropped" in n.log()
+    for window, sim_args in [((), ("--warmup", "0")), (("--from", "1", "--to", "4"), ("--warmup", "1"))]:
+        a = json.loads(half_car("analyze", path, "--json", *window).stdout)
+        s = json.loads(half_car("simulate", "--variant", "ines", "--duration", "4", "--seed", "5", "--json", *sim_args).stdout)
+        assert a["source"] == "state" and a["samples"] == s["samples"]
+        assert [a[k] for k in RMS] == [s[k] for k in RMS]  # exact, not approximate
+    msgs = mcap_messages(path, validate_crcs=True)
+    states = [d for t, _, _, d in msgs if t == "/half_car/state"]
+    assert [ns(d.header.stamp) for d in states] == [k * 1_000_000 for k in range(1, 4001)]
+    assert len(rosbags_messages(path)) == len(msgs)
+
+
+def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, tmp_path):
+    path = tmp_path / "wall.mcap"
+    n = start_node("-p", f"record.path:={path}")
+    spin_for(ros, 1.0)
+    p = Parameter(name="front.b", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=150.0))
+    r = call(ros, SetParametersAtomically, "/half_car/set_parameters_atomically",
+             SetParametersAtomically.Request(parameters=[p])).result
+    assert r.successful, r.reason
+    spin_for(ros, 1.0)
+    assert n.terminate() == 0
+    time.sleep(0.1)
+    msgs = mcap_messages(path, validate_crcs=True)  # complete: summary, CRCs
+    rb = rosbags_messages(path)
+    assert len(rb) == len(msgs)
+    topics = {t for t, *_ in msgs}
+    assert {"/half_car/state", "/half_car/metrics", "/parameter_events", "/diagnostics"} <= topics
+    events = [d for t, _, _, d in msgs if t == "/parameter_events"]
+    assert len(events) == 2 and events[0].new_parameters
+    assert [(q.name, q.value.double_value) for q in events[1].changed_parameters] == [("front.b", 150.0)]
+    a = json.loads(half_car("analyze", path, "--json").stdout)
+    assert len(a["segments"]) == 2 and a["segments"][1]["changes"] == {"front.b": 150.0}
+    assert a["segments"][0]["samples"] > 50 and a["segments"][1]["samples"] > 50
+    info = json.loads(half_car("record-info", path, "--json").stdout)
+    assert info["complete"] and info["rosbag2_metadata"]
