@@ -103,6 +103,9 @@ pub fn read(path: &Path) -> Result<Recording> {
 }
 
 pub fn read_bytes(bytes: &[u8]) -> Result<Recording> {
+    if !bytes.starts_with(b"\x89MCAP0\r\n") {
+        bail!("not an MCAP file (it does not start with the MCAP magic bytes)");
+    }
     let mut rec = Recording {
         size_bytes: bytes.len() as u64,
         ..Default::default()
