@@ -181,7 +181,7 @@ fn plot_series(path: &std::path::Path, an: &Analysis) -> Result<()> {
             .copied()
             .collect();
         let label = if an.segments.len() > 1 {
-            format!("{} from {} s", s.absorber, if s.start.is_finite() { format!("{:.3}", s.start) } else { "start".into() }))
+            format!("{} from {} s", s.absorber, if s.start.is_finite() { format!("{:.3}", s.start) } else { "start".into() })
         } else {
             s.absorber.clone()
         };
