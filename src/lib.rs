@@ -11,6 +11,7 @@ pub mod integrate;
 pub mod interface;
 pub mod io;
 pub mod metrics;
+pub mod optimize;
 pub mod physics;
 pub mod plot;
 pub mod road;

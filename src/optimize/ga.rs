@@ -1,0 +1,144 @@
+//! Real-coded single-objective GA: tournament selection under Deb's feasibility rules
+//! (Deb 2000, "An efficient constraint handling method for genetic algorithms"), elitism, SBX
+//! crossover and bounded polynomial mutation. Knows nothing of suspensions.
+
+use super::{
+    check_bounds, feasibility_better, feasibility_cmp, offspring, random_population, Evaluator, GenerationStats,
+    Individual, Problem, Settings,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Outcome of a GA run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaResult {
+    /// Best individual of the last generation under the feasibility rules.
+    pub best: Individual,
+    /// Final population, best first.
+    pub population: Vec<Individual>,
+    pub history: Vec<GenerationStats>,
+    /// Points actually evaluated (proposals minus cache hits).
+    pub evaluations: usize,
+}
+
+/// Minimise `problem.evaluate(x).objectives[0]` subject to zero violation. `progress` is
+/// called after each generation.
+pub fn minimize<P: Problem + ?Sized>(
+    problem: &P,
+    settings: &Settings,
+    mut progress: impl FnMut(&GenerationStats),
+) -> Result<GaResult, String> {
+    let bounds = problem.bounds();
+    check_bounds(bounds)?;
+    settings.validate(bounds.len())?;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let mut evaluator = Evaluator::new(problem);
+    let (mut pop, n) = evaluator.evaluate(random_population(&mut rng, bounds, settings.population));
+    sort_best_first(&mut pop);
+    let mut history = vec![GenerationStats::of(1, &pop, n)];
+    progress(&history[0]);
+    for generation in 2..=settings.generations {
+        let children = offspring(&mut rng, settings, bounds, settings.population - settings.elites, |rng| {
+            tournament(rng, &pop, settings.tournament).x.clone()
+        });
+        let (children, n) = evaluator.evaluate(children);
+        // Elites survive unchanged (their evaluation is kept, not recomputed).
+        let mut next: Vec<Individual> = pop[..settings.elites].to_vec();
+        next.extend(children);
+        sort_best_first(&mut next);
+        pop = next;
+        history.push(GenerationStats::of(generation, &pop, n));
+        progress(history.last().expect("pushed"));
+    }
+    Ok(GaResult { best: pop[0].clone(), population: pop, history, evaluations: evaluator.evaluations })
+}
+
+/// Stable sort under the feasibility rules: ties keep their order, so the run is deterministic.
+fn sort_best_first(pop: &mut [Individual]) {
+    pop.sort_by(|a, b| feasibility_cmp(&a.eval, &b.eval));
+}
+
+/// `k` contestants drawn with replacement; the best under the feasibility rules wins.
+fn tournament<'p>(rng: &mut ChaCha8Rng, pop: &'p [Individual], k: usize) -> &'p Individual {
+    let mut winner = &pop[rng.gen_range(0..pop.len())];
+    for _ in 1..k {
+        let c = &pop[rng.gen_range(0..pop.len())];
+        if feasibility_better(&c.eval, &winner.eval) {
+            winner = c;
+        }
+    }
+    winner
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimize::with_threads;
+    use crate::optimize::Evaluation;
+
+    /// Deb (2000), test problem 1: Himmelblau's function under two constraints. Minimise
+    /// (x1^2 + x2 - 11)^2 + (x1 + x2^2 - 7)^2 s.t. (x1 - 0.05)^2 + (x2 - 2.5)^2 <= 4.84 and
+    /// x1^2 + (x2 - 2.5)^2 >= 4.84, 0 <= x1, x2 <= 6. The unconstrained minimum (3, 2) is cut
+    /// off; the optimum lies on the second constraint: x* = (2.246826, 2.381865),
+    /// f* = 13.59085 (Deb 2000, Table 1).
+    pub struct Deb1;
+    impl Problem for Deb1 {
+        fn bounds(&self) -> &[(f64, f64)] {
+            &[(0.0, 6.0), (0.0, 6.0)]
+        }
+        fn n_objectives(&self) -> usize {
+            1
+        }
+        fn evaluate(&self, x: &[f64]) -> Evaluation {
+            let f = (x[0] * x[0] + x[1] - 11.0).powi(2) + (x[0] + x[1] * x[1] - 7.0).powi(2);
+            let g1 = (x[0] - 0.05).powi(2) + (x[1] - 2.5).powi(2) - 4.84;
+            let g2 = 4.84 - x[0].powi(2) - (x[1] - 2.5).powi(2);
+            Evaluation { objectives: vec![f], violation: g1.max(0.0) + g2.max(0.0) }
+        }
+    }
+
+    #[test]
+    fn finds_the_known_optimum_of_debs_constrained_himmelblau() {
+        let f_star = 13.59085;
+        for seed in 1..=3 {
+            let settings = Settings { population: 50, generations: 200, seed, ..Settings::default() };
+            let r = minimize(&Deb1, &settings, |_| {}).unwrap();
+            assert!(r.best.eval.feasible(), "seed {seed}: best is infeasible: {:?}", r.best);
+            let f = r.best.eval.objectives[0];
+            assert!((f - f_star).abs() < 2e-3 * f_star, "seed {seed}: f = {f}, f* = {f_star}");
+            assert!((r.best.x[0] - 2.246826).abs() < 0.02 && (r.best.x[1] - 2.381865).abs() < 0.02, "x = {:?}", r.best.x);
+            // Best-so-far never gets worse (elitism); elites come from the cache.
+            for w in r.history.windows(2) {
+                assert!(w[1].best <= w[0].best || !w[0].best.is_finite());
+            }
+            assert!(r.evaluations <= 50 + 199 * 48);
+        }
+    }
+
+    #[test]
+    fn feasibility_rules_order_individuals() {
+        let e = |f: f64, v: f64| Evaluation { objectives: vec![f], violation: v };
+        assert!(feasibility_better(&e(100.0, 0.0), &e(-100.0, 0.1)));
+        assert!(feasibility_better(&e(100.0, 0.1), &e(-100.0, 0.2)));
+        assert!(feasibility_better(&e(1.0, 0.0), &e(2.0, 0.0)));
+        assert!(feasibility_better(&e(1.0, 5.0), &Evaluation::failed(1)));
+    }
+
+    #[test]
+    fn same_seed_same_result_for_one_and_two_threads() {
+        let settings = Settings { population: 30, generations: 20, seed: 11, ..Settings::default() };
+        let run = |threads: usize| with_threads(threads, || minimize(&Deb1, &settings, |_| {}).unwrap());
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a, b);
+        let other = minimize(&Deb1, &Settings { seed: 12, ..settings.clone() }, |_| {}).unwrap();
+        assert_ne!(a.population, other.population, "the seed must matter");
+    }
+
+    #[test]
+    fn refuses_bad_settings() {
+        let bad = Settings { elites: 50, ..Settings::default() };
+        assert!(minimize(&Deb1, &bad, |_| {}).unwrap_err().contains("elites"));
+        let bad = Settings { crossover_prob: 1.5, ..Settings::default() };
+        assert!(minimize(&Deb1, &bad, |_| {}).unwrap_err().contains("crossover"));
+    }
+}
