@@ -70,13 +70,13 @@ pub struct PlantArgs {
 /// Settings from defaults, then the params file, then the flags; plus the road samples of a
 /// CSV road. `variant` (an absorber name) is applied like a `-p absorber:=...`.
 pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSettings, Option<Arc<RoadSamples>>)> {
-    let mut changes: Vec<(String, ParamValue)> = Vec::new();
-    if let Some(path) = &args.params {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read params file {}", path.display()))?;
-        changes = yaml::parse_params_file(&text, "/half_car").map_err(|e| anyhow!("params file {}: {e}", path.display()))?;
-    }
-    let base = table::apply(&PlantSettings::default(), &changes, Typing::Lenient, false)
-        .map_err(|e| anyhow!("params file: {e}"))?;
+    let base = match &args.params {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read params file {}", path.display()))?;
+            settings_from_params_text(&text).with_context(|| format!("params file {}", path.display()))?
+        }
+        None => PlantSettings::default(),
+    };
     let mut flags: Vec<(String, ParamValue)> = Vec::new();
     let mut set = |n: &str, v: ParamValue| flags.push((n.to_string(), v));
     if let Some(v) = variant {
@@ -126,6 +126,12 @@ pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSe
         bail!("road.source 'topic' needs the ROS node; use --road csv:PATH to drive a recorded road offline");
     }
     Ok((settings, profile))
+}
+
+/// Settings from the defaults and a parameter file's text (section of node `/half_car`).
+pub fn settings_from_params_text(text: &str) -> Result<PlantSettings> {
+    let changes = yaml::parse_params_file(text, "/half_car").map_err(|e| anyhow!(e))?;
+    table::apply(&PlantSettings::default(), &changes, Typing::Lenient, false).map_err(|e| anyhow!("{e}"))
 }
 
 /// The run spec of loaded settings.

@@ -2,6 +2,8 @@
 
 pub mod common;
 pub mod compare;
+pub mod optimize;
+pub mod report;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +23,10 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run original, INES and IDES on identical roads over several seeds: the study's table.
     Compare(compare::CompareArgs),
+    /// Tune the IDES or INES with a GA (SPEC 8); --pareto adds the NSGA-II BVA/BPA front.
+    Optimize(optimize::OptimizeArgs),
+    /// The study's comparison: original, untuned IDES, tuned IDES, tuned INES at several speeds.
+    Report(report::ReportArgs),
 }
 
 /// Entry point of the `half_car` binary.
@@ -29,6 +35,8 @@ pub fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Optimize(a) => optimize::run(&a),
+        Command::Report(a) => report::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

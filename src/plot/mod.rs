@@ -16,6 +16,9 @@ pub enum Style {
     Points,
     /// Hollow circles (e.g. unstable solutions, markers on top of a line).
     Markers,
+    /// Vertical bars from 0 to y at each x. The bar series of a chart are grouped side by
+    /// side around each x (grouped bar chart; x values are the group positions).
+    Bars,
 }
 
 /// One data series on a chart.
@@ -125,6 +128,10 @@ fn bounds(chart: &Chart) -> ((f64, f64), (f64, f64)) {
     if x0 > x1 {
         return ((0.0, 1.0), (if chart.log_y { 1e-3 } else { 0.0 }, 1.0));
     }
+    if let Some(gap) = bar_gap(chart) {
+        (x0, x1) = (x0 - 0.5 * gap, x1 + 0.5 * gap);
+        (y0, y1) = (y0.min(0.0), y1.max(0.0));
+    }
     if x1 - x0 < 1e-300 {
         x1 = x0 + 1.0;
     }
@@ -134,6 +141,24 @@ fn bounds(chart: &Chart) -> ((f64, f64), (f64, f64)) {
         let pad = ((y1 - y0) * 0.05).max(1e-12 * y1.abs().max(1e-300));
         ((x0, x1), (y0 - pad, y1 + pad))
     }
+}
+
+/// Spacing of bar groups: the smallest gap between distinct x of the bar series (1 if there
+/// is a single group); `None` without bar series.
+fn bar_gap(chart: &Chart) -> Option<f64> {
+    let mut xs: Vec<f64> = chart
+        .series
+        .iter()
+        .filter(|s| s.style == Style::Bars)
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .filter(|x| x.is_finite())
+        .collect();
+    if xs.is_empty() {
+        return None;
+    }
+    xs.sort_by(f64::total_cmp);
+    let gap = xs.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
+    Some(if gap.is_finite() { gap } else { 1.0 })
 }
 
 fn panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), String>
@@ -154,6 +179,9 @@ where
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(e)?;
+            let gap = bar_gap(chart).unwrap_or(1.0);
+            let n_bars = chart.series.iter().filter(|s| s.style == Style::Bars).count().max(1);
+            let mut bar_index = 0;
             for s in &chart.series {
                 let color = PALETTE[s.color % PALETTE.len()];
                 let pts: Vec<(f64, f64)> = s
@@ -173,6 +201,16 @@ where
                     Style::Markers => ctx
                         .draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.stroke_width(2))))
                         .map_err(e)?,
+                    Style::Bars => {
+                        // Groups fill 80% of the gap; this series takes its slot in the group.
+                        let w = 0.8 * gap / n_bars as f64;
+                        let left = -0.4 * gap + bar_index as f64 * w;
+                        bar_index += 1;
+                        ctx.draw_series(pts.into_iter().map(|(x, y)| {
+                            Rectangle::new([(x + left, 0.0), (x + left + 0.92 * w, y)], color.filled())
+                        }))
+                        .map_err(e)?
+                    }
                 };
                 if !s.label.is_empty() {
                     anno.label(s.label.as_str()).legend(move |(x, y)| {
@@ -212,6 +250,14 @@ mod tests {
             .with(Series::new("line", pts.clone(), Style::Line, 0))
             .with(Series::new("pts", pts, Style::Points, 1));
         let log = Chart { log_y: true, ..c.clone() };
+        let bars = Chart::new("bars", "speed [m/s]", "RMS")
+            .with(Series::new("a", vec![(5.0, 1.0), (15.0, 2.0), (35.0, 3.0)], Style::Bars, 0))
+            .with(Series::new("b", vec![(5.0, 1.5), (15.0, -0.5), (35.0, 2.5)], Style::Bars, 1));
+        assert_eq!(bar_gap(&bars), Some(10.0));
+        let ((bx0, bx1), (by0, _)) = bounds(&bars);
+        assert_eq!((bx0, bx1), (0.0, 40.0));
+        assert!(by0 < -0.5);
+        draw(&dir.join("bars.png"), &[bars], 1, (400, 300)).unwrap();
         for name in ["a.png", "a.svg"] {
             let p = dir.join(name);
             draw(&p, &[c.clone(), log.clone()], 2, (400, 300)).unwrap();

@@ -1,0 +1,446 @@
+//! `half_car optimize`: GA tuning of the IDES / INES (SPEC 8), or with `--pareto` the NSGA-II
+//! front of (BVA ratio, BPA ratio) under the same constraints.
+
+use super::common::{self, PlantArgs};
+use crate::config::table;
+use crate::config::{yaml, ParamValue, PlantSettings, RoadSource};
+use crate::metrics::Indicators;
+use crate::optimize::suspension::{self, AbsorberBounds, Assessment, Interval, TuningSetup, CONSTRAINED};
+use crate::optimize::{GenerationStats, Settings};
+use crate::plot::{self, Chart, Series, Style};
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// GA and problem options shared by `optimize` and `report`.
+#[derive(Args, Debug, Clone)]
+pub struct TuneArgs {
+    /// Population size.
+    #[arg(long, default_value_t = 50)]
+    pub pop: usize,
+    /// Generations, counting the initial random population (pop * gens points proposed).
+    #[arg(long, default_value_t = 30)]
+    pub gens: usize,
+    /// Individuals copied unchanged into the next generation.
+    #[arg(long, default_value_t = 2)]
+    pub elites: usize,
+    /// SBX crossover probability per pair.
+    #[arg(long, default_value_t = 0.9)]
+    pub crossover: f64,
+    /// Polynomial mutation probability per variable [default: 1/6].
+    #[arg(long)]
+    pub mutation: Option<f64>,
+    /// GA seed [default: the road seed].
+    #[arg(long)]
+    pub ga_seed: Option<u64>,
+    /// Simulated time per evaluation, s (the study's Fig. 11 road is 10 s long).
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// Samples with t <= warmup are left out of the RMS, s. 2 s lets the start-from-rest
+    /// transient (body modes decay by e in about 0.7 s) die out; see docs/optimization.md.
+    #[arg(long, default_value_t = 2.0)]
+    pub warmup: f64,
+    /// Weight of the BPA ratio in L.
+    #[arg(long, default_value_t = 0.5)]
+    pub w_bpa: f64,
+    /// Weight of the BVA ratio in L.
+    #[arg(long, default_value_t = 0.5)]
+    pub w_bva: f64,
+    /// Suspension working space Smax, m (constraint RMS(SD) <= Smax/3).
+    #[arg(long, default_value_t = 0.1)]
+    pub smax: f64,
+    /// Bounds of b, kg, as LO,HI [default: 1,200].
+    #[arg(long, value_name = "LO,HI")]
+    pub b_bounds: Option<String>,
+    /// Bounds of kb as LO,HI, in N/m (IDES) or N/m^3 (INES) [default: 2000,3000 or 1e5,1e8].
+    #[arg(long, value_name = "LO,HI")]
+    pub kb_bounds: Option<String>,
+    /// Bounds of cb as LO,HI, in N s/m^3 (IDES) or N s/m (INES) [default: 1e5,1e7 or 50,5000].
+    #[arg(long, value_name = "LO,HI")]
+    pub cb_bounds: Option<String>,
+}
+
+impl TuneArgs {
+    pub fn ga_settings(&self, road_seed: u64) -> Settings {
+        Settings {
+            population: self.pop,
+            generations: self.gens,
+            elites: self.elites,
+            crossover_prob: self.crossover,
+            mutation_prob: self.mutation,
+            seed: self.ga_seed.unwrap_or(road_seed),
+            ..Settings::default()
+        }
+    }
+
+    /// The problem around `settings` (its absorber kind, vehicle, road), at `speeds` on `seeds`.
+    pub fn setup(&self, settings: &PlantSettings, base: crate::sim::RunSpec, speeds: Vec<f64>, seeds: Vec<u64>) -> Result<TuningSetup> {
+        let kind = settings.params.kind;
+        let d = AbsorberBounds::defaults(kind);
+        let bounds = AbsorberBounds {
+            b: parse_interval("--b-bounds", self.b_bounds.as_deref(), d.b)?,
+            kb: parse_interval("--kb-bounds", self.kb_bounds.as_deref(), d.kb)?,
+            cb: parse_interval("--cb-bounds", self.cb_bounds.as_deref(), d.cb)?,
+        };
+        let mut s = TuningSetup::new(base, self.duration, self.warmup);
+        s.speeds = speeds;
+        s.seeds = seeds;
+        s.w_bpa = self.w_bpa;
+        s.w_bva = self.w_bva;
+        s.smax = self.smax;
+        s.bounds = bounds;
+        s.validate().map_err(|e| anyhow!(e))?;
+        Ok(s)
+    }
+}
+
+fn parse_interval(flag: &str, text: Option<&str>, default: Interval) -> Result<Interval> {
+    let Some(t) = text else { return Ok(default) };
+    let parts: Vec<&str> = t.split(',').collect();
+    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match parts.as_slice() {
+        [lo, hi] => match (num(lo), num(hi)) {
+            (Some(lo), Some(hi)) if lo < hi => Ok(Interval::new(lo, hi)),
+            _ => bail!("{flag} '{t}': write LO,HI with finite numbers LO < HI, e.g. 2000,3000"),
+        },
+        _ => bail!("{flag} '{t}': write LO,HI, e.g. 2000,3000"),
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct OptimizeArgs {
+    /// Absorber to tune.
+    #[arg(long, default_value = "ides", value_parser = ["ides", "ines"])]
+    pub variant: String,
+    /// Tune for several speeds at once (m/s, comma separated): L averaged over them, every
+    /// constraint at every speed. Default: --speed.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub speeds: Option<Vec<f64>>,
+    /// Number of training road seeds: --seed, --seed+1, ... (common random numbers).
+    #[arg(long, default_value_t = 1)]
+    pub train_seeds: u64,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    #[command(flatten)]
+    pub tune: TuneArgs,
+    /// Write the optimum as a ROS 2 parameter file (node half_car).
+    #[arg(long, value_name = "FILE.yaml")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Plot best and mean L per generation (PNG or SVG).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// Per-generation statistics as CSV (with --pareto: the front).
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Also compute the NSGA-II front of (RMS BVA ratio, RMS BPA ratio); --plot then draws
+    /// the front with the weighted-sum optimum marked, --csv writes the front.
+    #[arg(long)]
+    pub pareto: bool,
+}
+
+/// A progress bar on stderr over `total` generations (hidden when stderr is not a terminal).
+pub fn progress_bar(total: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} gen  {msg}  ({elapsed})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+fn tick(bar: &indicatif::ProgressBar) -> impl FnMut(&GenerationStats) + '_ {
+    move |g| {
+        bar.set_position(g.generation as u64);
+        bar.set_message(format!("best {:.5}  feasible {}", g.best, g.feasible));
+    }
+}
+
+/// Parameter names the tuned file carries besides the absorber: what the run depends on.
+fn file_names(source: RoadSource) -> Vec<&'static str> {
+    let mut names = vec![
+        "absorber", "front.b", "front.kb", "front.cb", "rear.b", "rear.kb", "rear.cb", "speed", "rate_hz", "road.source",
+    ];
+    names.extend(match source {
+        RoadSource::Iso8608 => &["road.gq_n0", "road.n_min", "road.seed"][..],
+        RoadSource::Harmonic => &["road.amplitude", "road.frequency"][..],
+        RoadSource::File | RoadSource::Topic => &["road.file"][..],
+    });
+    names.extend([
+        "vehicle.ms", "vehicle.i_phi", "vehicle.lf", "vehicle.lr", "vehicle.g", "front.k", "front.c", "front.kt", "front.mu",
+        "rear.k", "rear.c", "rear.kt", "rear.mu",
+    ]);
+    names
+}
+
+/// The settings' values for the tuned parameter file, read through the parameter table.
+pub fn file_entries(settings: &PlantSettings) -> Vec<(String, ParamValue)> {
+    file_names(settings.road.source)
+        .into_iter()
+        .filter_map(|n| table::find(n).map(|d| (n.to_string(), (d.get)(settings))))
+        .collect()
+}
+
+/// Settings with the tuned absorber, at the first scenario's speed and seed.
+fn tuned_settings(settings: &PlantSettings, a: &Assessment) -> Result<PlantSettings> {
+    let mut s = settings.clone();
+    s.params = a.params;
+    s.speed = a.scenarios[0].speed;
+    s.road.seed = i64::try_from(a.scenarios[0].seed).map_err(|_| anyhow!("seed too large"))?;
+    s.validate().map_err(|e| anyhow!("tuned parameters: {e}"))?;
+    Ok(s)
+}
+
+pub fn run(a: &OptimizeArgs) -> Result<()> {
+    if a.train_seeds == 0 {
+        bail!("--train-seeds must be at least 1");
+    }
+    let (settings, profile) = common::load_settings(&a.plant, Some(&a.variant))?;
+    common::check_window(a.tune.duration, a.tune.warmup, profile.as_deref())?;
+    let base = common::run_spec(&settings, profile)?;
+    let speeds = a.speeds.clone().unwrap_or_else(|| vec![settings.speed]);
+    let seeds: Vec<u64> = (0..a.train_seeds).map(|i| base.seed + i).collect();
+    let setup = a.tune.setup(&settings, base, speeds, seeds)?;
+    let ga_settings = a.tune.ga_settings(setup.seeds[0]);
+
+    let started = std::time::Instant::now();
+    let bar = progress_bar(ga_settings.generations, &format!("GA {}", a.variant));
+    let tuned = suspension::tune(setup.clone(), &ga_settings, tick(&bar)).map_err(|e| anyhow!(e));
+    bar.finish_and_clear();
+    let tuned = tuned?;
+    let ga_wall = started.elapsed().as_secs_f64();
+    let front = if a.pareto {
+        let bar = progress_bar(ga_settings.generations, "NSGA-II");
+        let f = suspension::pareto(setup.clone(), &ga_settings, tick(&bar)).map_err(|e| anyhow!(e));
+        bar.finish_and_clear();
+        Some(f?)
+    } else {
+        None
+    };
+    let best = &tuned.assessment;
+    let out_settings = tuned_settings(&settings, best)?;
+
+    if let Some(path) = &a.out {
+        let comment = format!(
+            "half_car optimize: tuned {} (SPEC 8), L = {:.6} (mean over {} scenario(s): speeds {:?} m/s, seeds {:?}),\n\
+             {} s per evaluation, RMS over t > {} s; GA pop {} gens {} seed {}.\n\
+             Check: half_car simulate --params {} --duration {} --warmup {} --json",
+            a.variant,
+            best.objective,
+            best.scenarios.len(),
+            setup.speeds,
+            setup.seeds,
+            setup.duration,
+            setup.warmup,
+            ga_settings.population,
+            ga_settings.generations,
+            ga_settings.seed,
+            path.display(),
+            setup.duration,
+            setup.warmup
+        );
+        let text = yaml::write_params_file("half_car", &file_entries(&out_settings), &comment);
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if let Some(path) = &a.csv {
+        match &front {
+            Some(f) => write_front_csv(path, &f.points)?,
+            None => write_history_csv(path, &tuned.ga.history)?,
+        }
+    }
+    if let Some(path) = &a.plot {
+        let chart = match &front {
+            Some(f) => front_chart(&f.points, best),
+            None => convergence_chart(&tuned.ga.history),
+        };
+        plot::draw(path, &[chart], 1, (800, 560))?;
+    }
+
+    if a.json {
+        let mut out = serde_json::json!({
+            "variant": a.variant,
+            "road": setup.run.road.describe(),
+            "speeds": setup.speeds,
+            "seeds": setup.seeds,
+            "duration": setup.duration,
+            "warmup": setup.warmup,
+            "rate_hz": settings.rate_hz,
+            "weights": {"bpa": setup.w_bpa, "bva": setup.w_bva},
+            "smax": setup.smax,
+            "limits": CONSTRAINED.iter().zip(setup.limits()).map(|(n, l)| (format!("{n}_rms"), serde_json::json!(l))).collect::<serde_json::Map<_, _>>(),
+            "bounds": setup.bounds,
+            "ga": {"population": ga_settings.population, "generations": ga_settings.generations, "elites": ga_settings.elites,
+                   "seed": ga_settings.seed, "evaluations": tuned.ga.evaluations, "wall_s": ga_wall},
+            "history": tuned.ga.history,
+            "optimum": assessment_json(best),
+        });
+        if let Some(f) = &front {
+            out["pareto"] = serde_json::json!({
+                "evaluations": f.nsga2.evaluations,
+                "front": f.points.iter().map(assessment_json).collect::<Vec<_>>(),
+            });
+        }
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "tuned {} | road {} | speeds {:?} m/s | seeds {:?} | {} s per evaluation, RMS over t > {} s",
+        a.variant,
+        setup.run.road.describe(),
+        setup.speeds,
+        setup.seeds,
+        setup.duration,
+        setup.warmup
+    );
+    println!(
+        "GA pop {} gens {} seed {}: {} evaluations in {:.2} s wall",
+        ga_settings.population, ga_settings.generations, ga_settings.seed, tuned.ga.evaluations, ga_wall
+    );
+    print_assessment(best);
+    if let Some(f) = &front {
+        println!("\nPareto front (NSGA-II, {} evaluations): {} points", f.nsga2.evaluations, f.points.len());
+        println!("{:>10} {:>10} {:>10}   b_f kb_f cb_f | b_r kb_r cb_r", "BVA ratio", "BPA ratio", "L");
+        for p in &f.points {
+            println!(
+                "{:>10.5} {:>10.5} {:>10.5}   {}",
+                p.bva_ratio,
+                p.bpa_ratio,
+                p.objective,
+                absorber_text(&p.params)
+            );
+        }
+    }
+    if let Some(path) = &a.out {
+        println!("\nwrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn absorber_text(p: &crate::physics::HalfCarParams) -> String {
+    format!(
+        "{:.4} {:.2} {:.5e} | {:.4} {:.2} {:.5e}",
+        p.front.b, p.front.kb, p.front.cb, p.rear.b, p.rear.kb, p.rear.cb
+    )
+}
+
+/// Print an optimum: parameters, per-scenario RMS and ratios, constraint margins.
+pub fn print_assessment(a: &Assessment) {
+    let k = a.params.kind;
+    println!("optimum ({k}): L = {:.6}  (BVA ratio {:.5}, BPA ratio {:.5})", a.objective, a.bva_ratio, a.bpa_ratio);
+    for (axle, p) in [("front", a.params.front), ("rear", a.params.rear)] {
+        println!("  {axle:<5} b = {:.6} kg, kb = {:.6e} {}, cb = {:.6e} {}", p.b, p.kb, k.kb_unit(), p.cb, k.cb_unit());
+    }
+    for sc in &a.scenarios {
+        println!("  speed {} m/s, seed {}: L = {:.6}", sc.speed, sc.seed, sc.objective);
+        println!("    {:<6} {:>14} {:>14} {:>9} {:>12}", "RMS", "tuned", "original", "change", "margin");
+        for (j, ((n, u), (r, r0))) in Indicators::NAMES
+            .iter()
+            .zip(Indicators::UNITS)
+            .zip(sc.rms.to_array().into_iter().zip(sc.rms0.to_array()))
+            .enumerate()
+        {
+            let margin = if j >= 2 { format!("{:+.1}%", 100.0 * sc.margins[j - 2]) } else { String::new() };
+            println!("    {:<6} {:>14.6e} {:>14.6e} {:>8.2}% {:>12}  {u}", n.to_uppercase(), r, r0, 100.0 * (r / r0 - 1.0), margin);
+        }
+    }
+    println!("  margin = 1 - RMS/limit (>= 0: constraint met); total violation {}", a.violation);
+}
+
+pub fn assessment_json(a: &Assessment) -> serde_json::Value {
+    serde_json::json!({
+        "params": a.params,
+        "objective": a.objective,
+        "bva_ratio": a.bva_ratio,
+        "bpa_ratio": a.bpa_ratio,
+        "violation": a.violation,
+        "scenarios": a.scenarios.iter().map(|s| {
+            let mut o = serde_json::json!({
+                "speed": s.speed, "seed": s.seed, "objective": s.objective,
+                "rms": common::rms_json(&s.rms), "rms_original": common::rms_json(&s.rms0),
+                "ratio": s.ratio,
+                "margins": CONSTRAINED.iter().zip(s.margins).map(|(n, m)| (n.to_string(), serde_json::json!(m))).collect::<serde_json::Map<_, _>>(),
+            });
+            o["feasible"] = serde_json::json!(s.margins.iter().all(|m| *m >= 0.0));
+            o
+        }).collect::<Vec<_>>(),
+    })
+}
+
+fn write_history_csv(path: &Path, history: &[GenerationStats]) -> Result<()> {
+    let mut s = String::from("generation,best_L,mean_L,feasible,min_violation,evaluations\n");
+    for g in history {
+        s.push_str(&format!("{},{:?},{:?},{},{:?},{}\n", g.generation, g.best, g.mean, g.feasible, g.min_violation, g.evaluations));
+    }
+    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn write_front_csv(path: &Path, front: &[Assessment]) -> Result<()> {
+    let mut s = String::from("bva_ratio,bpa_ratio,L,b_f,kb_f,cb_f,b_r,kb_r,cb_r\n");
+    for p in front {
+        let (f, r) = (p.params.front, p.params.rear);
+        s.push_str(&format!(
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            p.bva_ratio, p.bpa_ratio, p.objective, f.b, f.kb, f.cb, r.b, r.kb, r.cb
+        ));
+    }
+    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn convergence_chart(history: &[GenerationStats]) -> Chart {
+    let pts = |f: fn(&GenerationStats) -> f64| history.iter().map(|g| (g.generation as f64, f(g))).collect::<Vec<_>>();
+    Chart::new("GA convergence", "generation", "L = 0.5 BPA/BPA0 + 0.5 BVA/BVA0")
+        .with(Series::new("best", pts(|g| g.best), Style::Line, 0))
+        .with(Series::new("mean (feasible)", pts(|g| g.mean), Style::Dashed, 1))
+}
+
+fn front_chart(front: &[Assessment], best: &Assessment) -> Chart {
+    Chart::new("Pareto front (NSGA-II)", "RMS BVA / original", "RMS BPA / original")
+        .with(Series::new("front", front.iter().map(|p| (p.bva_ratio, p.bpa_ratio)).collect(), Style::Points, 0))
+        .with(Series::new(
+            format!("weighted-sum optimum, L = {:.4}", best.objective),
+            vec![(best.bva_ratio, best.bpa_ratio)],
+            Style::Markers,
+            1,
+        ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{AbsorberKind, AbsorberParams};
+
+    #[test]
+    fn tuned_file_loads_back_into_the_same_parameters() {
+        // Awkward values (many digits, a changed vehicle, the INES kind) must survive exactly.
+        let mut s = PlantSettings::default();
+        s.params.kind = AbsorberKind::Ines;
+        s.params.front = AbsorberParams { b: 123.456789012345, kb: 3.3333333333333335e7, cb: 987.6543210987654 };
+        s.params.rear = AbsorberParams { b: 1.0000000000000002, kb: 1e5, cb: 4999.999999999999 };
+        s.params.vehicle.ms = 701.25;
+        s.params.vehicle.front.c = 1234.5;
+        s.speed = 35.0;
+        s.road.seed = 42;
+        s.road.gq_n0 = 256e-6;
+        let text = yaml::write_params_file("half_car", &file_entries(&s), "test\nsecond line");
+        let back = common::settings_from_params_text(&text).unwrap();
+        assert_eq!(back.params, s.params);
+        assert_eq!((back.speed, back.road.seed, back.road.gq_n0, back.rate_hz), (35.0, 42, 256e-6, s.rate_hz));
+        // Every entry names a table parameter (a typo would silently drop it).
+        assert_eq!(file_entries(&s).len(), file_names(s.road.source).len());
+    }
+
+    #[test]
+    fn bounds_flags_are_checked() {
+        let d = Interval::new(1.0, 2.0);
+        assert_eq!(parse_interval("--kb-bounds", Some("2000, 3000"), d).unwrap(), Interval::new(2000.0, 3000.0));
+        assert_eq!(parse_interval("--kb-bounds", None, d).unwrap(), d);
+        for bad in ["3000,2000", "1", "a,b", "1,2,3", "nan,2"] {
+            let e = parse_interval("--kb-bounds", Some(bad), d).unwrap_err().to_string();
+            assert!(e.contains("--kb-bounds"), "{bad}: {e}");
+        }
+    }
+}

@@ -1,0 +1,252 @@
+//! `half_car report`: the study's comparison (Figs. 9-11, Tables 5-6 analogue). At each speed
+//! the IDES and the INES are tuned by the GA on the training seed (--seed), then original,
+//! untuned IDES (SPEC 3 values), tuned IDES and tuned INES are simulated on the training seed
+//! and on held-out seeds (--seed+1 ... --seed+N): a table and a grouped bar chart.
+
+use super::common::{self, PlantArgs};
+use super::optimize::{progress_bar, TuneArgs};
+use crate::metrics::Indicators;
+use crate::optimize::suspension::{self, Goal, SuspensionProblem};
+use crate::physics::{AbsorberKind, HalfCarParams};
+use crate::plot::{self, Chart, Series, Style};
+use anyhow::{anyhow, bail, Result};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Speeds, m/s (each tuned separately).
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "5,15,35")]
+    pub speeds: Vec<f64>,
+    /// Held-out road seeds for evaluation: --seed+1 ... --seed+N (the tuning sees only --seed).
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    #[command(flatten)]
+    pub tune: TuneArgs,
+    /// Grouped bar chart of held-out mean RMS per indicator (PNG or SVG).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+const ROWS: [&str; 4] = ["original", "untuned IDES", "tuned IDES", "tuned INES"];
+
+/// One row (variant) at one speed.
+struct Row {
+    params: HalfCarParams,
+    /// RMS on the training seed.
+    train: Indicators,
+    train_objective: f64,
+    /// RMS on each held-out seed.
+    held_out: Vec<Indicators>,
+    held_out_objective: Vec<f64>,
+    /// % change vs original on each held-out seed.
+    change: Vec<Indicators>,
+}
+
+struct SpeedBlock {
+    speed: f64,
+    rows: Vec<Row>,
+    evaluations: [usize; 2],
+}
+
+pub fn run(a: &ReportArgs) -> Result<()> {
+    if a.speeds.is_empty() {
+        bail!("--speeds needs at least one speed");
+    }
+    let (settings, profile) = common::load_settings(&a.plant, Some("ides"))?;
+    common::check_window(a.tune.duration, a.tune.warmup, profile.as_deref())?;
+    let base = common::run_spec(&settings, profile.clone())?;
+    let train = base.seed;
+    let held_out: Vec<u64> = (1..=a.seeds).map(|i| train + i).collect();
+    let ga_settings = a.tune.ga_settings(train);
+    let started = std::time::Instant::now();
+    let mut blocks = Vec::new();
+    for &speed in &a.speeds {
+        let mut tuned = Vec::new();
+        let mut evaluations = [0; 2];
+        for (k, kind) in [AbsorberKind::Ides, AbsorberKind::Ines].into_iter().enumerate() {
+            let (s, _) = common::load_settings(&a.plant, Some(kind.name()))?;
+            let setup = tune_args_for(&a.tune, kind).setup(&s, base.with_params(s.params), vec![speed], vec![train])?;
+            let bar = progress_bar(ga_settings.generations, &format!("{kind} at {speed} m/s"));
+            let t = suspension::tune(setup, &ga_settings, |g| bar.set_position(g.generation as u64)).map_err(|e| anyhow!(e));
+            bar.finish_and_clear();
+            let t = t?;
+            evaluations[k] = t.ga.evaluations;
+            tuned.push(t.assessment.params);
+        }
+        // Every row is scored by the same problem machinery on training + held-out seeds.
+        let mut all_seeds = vec![train];
+        all_seeds.extend(&held_out);
+        let untuned = settings.params;
+        let variants = [untuned, untuned, tuned[0], tuned[1]];
+        let mut rows = Vec::new();
+        for (i, params) in variants.into_iter().enumerate() {
+            let mut s = settings.clone();
+            s.params = params;
+            let setup = tune_args_for(&a.tune, params.kind).setup(&s, base.with_params(params), vec![speed], all_seeds.clone())?;
+            let problem = SuspensionProblem::new(setup, Goal::WeightedSum).map_err(|e| anyhow!(e))?;
+            let asses = problem.assess(&params).map_err(|e| anyhow!(e))?;
+            let rms = |sc: &suspension::ScenarioResult| if i == 0 { sc.rms0 } else { sc.rms };
+            let objective = |sc: &suspension::ScenarioResult| if i == 0 { 1.0 } else { sc.objective };
+            let rest = &asses.scenarios[1..];
+            rows.push(Row {
+                params: if i == 0 { HalfCarParams { kind: AbsorberKind::Original, ..params } } else { params },
+                train: rms(&asses.scenarios[0]),
+                train_objective: objective(&asses.scenarios[0]),
+                held_out: rest.iter().map(rms).collect(),
+                held_out_objective: rest.iter().map(objective).collect(),
+                change: rest.iter().map(|sc| rms(sc).zip_with(&sc.rms0, |x, y| 100.0 * (x / y - 1.0))).collect(),
+            });
+        }
+        blocks.push(SpeedBlock { speed, rows, evaluations });
+    }
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &a.plot {
+        plot::draw(path, &bar_charts(&blocks, a.seeds > 0), 3, (460, 340))?;
+    }
+    let stats = |xs: &[f64]| if xs.is_empty() { (f64::NAN, f64::NAN) } else { common::mean_std(xs) };
+    let column = |v: &[Indicators], j: usize| v.iter().map(|i| i.to_array()[j]).collect::<Vec<f64>>();
+    if a.json {
+        let blocks_json: Vec<serde_json::Value> = blocks
+            .iter()
+            .map(|b| {
+                let rows: serde_json::Map<String, serde_json::Value> = ROWS
+                    .iter()
+                    .zip(&b.rows)
+                    .map(|(label, r)| {
+                        let ms = |v: &[Indicators]| -> serde_json::Value {
+                            Indicators::NAMES
+                                .iter()
+                                .enumerate()
+                                .map(|(j, n)| {
+                                    let (m, s) = stats(&column(v, j));
+                                    (n.to_string(), serde_json::json!({"mean": m, "std": s}))
+                                })
+                                .collect::<serde_json::Map<_, _>>()
+                                .into()
+                        };
+                        let (lm, ls) = stats(&r.held_out_objective);
+                        (
+                            label.to_string(),
+                            serde_json::json!({
+                                "params": r.params,
+                                "train": {"rms": common::rms_json(&r.train), "objective": r.train_objective},
+                                "held_out": {"rms": ms(&r.held_out), "percent_change_vs_original": ms(&r.change),
+                                             "objective": {"mean": lm, "std": ls}},
+                            }),
+                        )
+                    })
+                    .collect();
+                serde_json::json!({"speed": b.speed, "ga_evaluations": {"ides": b.evaluations[0], "ines": b.evaluations[1]}, "rows": rows})
+            })
+            .collect();
+        let out = serde_json::json!({
+            "road": base.road.describe(),
+            "train_seed": train,
+            "held_out_seeds": held_out,
+            "duration": a.tune.duration,
+            "warmup": a.tune.warmup,
+            "ga": {"population": ga_settings.population, "generations": ga_settings.generations, "seed": ga_settings.seed},
+            "wall_s": wall,
+            "speeds": blocks_json,
+        });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "road {} | tuned on seed {} | held-out seeds {:?} | {} s runs, RMS over t > {} s | GA pop {} gens {} seed {} | {:.1} s wall",
+        base.road.describe(),
+        train,
+        held_out,
+        a.tune.duration,
+        a.tune.warmup,
+        ga_settings.population,
+        ga_settings.generations,
+        ga_settings.seed,
+        wall
+    );
+    for b in &blocks {
+        println!("\n== {} m/s (GA evaluations: IDES {}, INES {})", b.speed, b.evaluations[0], b.evaluations[1]);
+        println!("{:<13} {:>22}   absorber front | rear (b kg, kb, cb)", "", "L train | held-out");
+        for (label, r) in ROWS.iter().zip(&b.rows) {
+            let (lm, ls) = stats(&r.held_out_objective);
+            let abs = if r.params.kind.has_node() {
+                format!(
+                    "{:.1} {:.4e} {:.4e} | {:.1} {:.4e} {:.4e}",
+                    r.params.front.b, r.params.front.kb, r.params.front.cb, r.params.rear.b, r.params.rear.kb, r.params.rear.cb
+                )
+            } else {
+                "-".into()
+            };
+            println!("{label:<13} {:>22}   {abs}", format!("{:.4} | {lm:.4} +- {ls:.4}", r.train_objective));
+        }
+        print!("{:<13}", "RMS (train)");
+        for (n, u) in Indicators::NAMES.iter().zip(Indicators::UNITS) {
+            print!("{:>24}", format!("{} [{}]", n.to_uppercase(), u));
+        }
+        println!();
+        for (label, r) in ROWS.iter().zip(&b.rows) {
+            print!("{label:<13}");
+            for v in r.train.to_array() {
+                print!("{:>24}", format!("{v:.5e}"));
+            }
+            println!();
+        }
+        if a.seeds > 0 {
+            println!("{:<13}", "% vs original, held-out mean +- std");
+            for (label, r) in ROWS.iter().zip(&b.rows).skip(1) {
+                print!("{label:<13}");
+                for j in 0..6 {
+                    let (m, s) = stats(&column(&r.change, j));
+                    print!("{:>24}", format!("{m:+.2} +- {s:.2} %"));
+                }
+                println!();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The kb and cb bound flags are in IDES units; the INES is tuned in its default box.
+fn tune_args_for(t: &TuneArgs, kind: AbsorberKind) -> TuneArgs {
+    match kind {
+        AbsorberKind::Ines => TuneArgs { kb_bounds: None, cb_bounds: None, ..t.clone() },
+        _ => t.clone(),
+    }
+}
+
+/// One panel per indicator: held-out mean RMS (training seed when there is none) per speed,
+/// one bar per variant.
+fn bar_charts(blocks: &[SpeedBlock], held_out: bool) -> Vec<Chart> {
+    let which = if held_out { "held-out mean" } else { "training seed" };
+    (0..6)
+        .map(|j| {
+            let mut c = Chart::new(
+                format!("{} ({which})", Indicators::NAMES[j].to_uppercase()),
+                "speed [m/s]",
+                format!("RMS [{}]", Indicators::UNITS[j]),
+            );
+            for (k, label) in ROWS.iter().enumerate() {
+                let pts = blocks
+                    .iter()
+                    .map(|b| {
+                        let r = &b.rows[k];
+                        let v = if held_out {
+                            r.held_out.iter().map(|i| i.to_array()[j]).sum::<f64>() / r.held_out.len() as f64
+                        } else {
+                            r.train.to_array()[j]
+                        };
+                        (b.speed, v)
+                    })
+                    .collect();
+                c = c.with(Series::new(if j == 0 { *label } else { "" }, pts, Style::Bars, k));
+            }
+            c
+        })
+        .collect()
+}
