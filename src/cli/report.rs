@@ -1,7 +1,7 @@
 //! `half_car report`: the study's comparison (Figs. 9-11, Tables 5-6 analogue). At each speed
-//! the IDES and the INES are tuned by the GA on the training seed (--seed), then original,
-//! untuned IDES (SPEC 3 values), tuned IDES and tuned INES are simulated on the training seed
-//! and on held-out seeds (--seed+1 ... --seed+N): a table and a grouped bar chart.
+//! the IDES and the INES are tuned by the GA on the training seed(s) (--seed ... --seed+T-1),
+//! then original, untuned IDES (SPEC 3 values), tuned IDES and tuned INES are simulated on the
+//! training seeds and on held-out seeds (the N after them): a table and a grouped bar chart.
 
 use super::common::{self, PlantArgs};
 use super::optimize::{progress_bar, TuneArgs};
@@ -18,7 +18,11 @@ pub struct ReportArgs {
     /// Speeds, m/s (each tuned separately).
     #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "5,15,35")]
     pub speeds: Vec<f64>,
-    /// Held-out road seeds for evaluation: --seed+1 ... --seed+N (the tuning sees only --seed).
+    /// Training road seeds: the GA scores every candidate on --seed ... --seed+T-1 (mean L,
+    /// constraints on each). 1 is the study's setup (one road realisation).
+    #[arg(long, default_value_t = 1)]
+    pub train_seeds: u64,
+    /// Held-out road seeds for evaluation only: the N seeds after the training seeds.
     #[arg(long, default_value_t = 10)]
     pub seeds: u64,
     #[command(flatten)]
@@ -38,9 +42,9 @@ const ROWS: [&str; 4] = ["original", "untuned IDES", "tuned IDES", "tuned INES"]
 /// One row (variant) at one speed.
 struct Row {
     params: HalfCarParams,
-    /// RMS on the training seed.
-    train: Indicators,
-    train_objective: f64,
+    /// RMS on each training seed.
+    train: Vec<Indicators>,
+    train_objective: Vec<f64>,
     /// RMS on each held-out seed.
     held_out: Vec<Indicators>,
     held_out_objective: Vec<f64>,
@@ -61,9 +65,12 @@ pub fn run(a: &ReportArgs) -> Result<()> {
     let (settings, profile) = common::load_settings(&a.plant, Some("ides"))?;
     common::check_window(a.tune.duration, a.tune.warmup, profile.as_deref())?;
     let base = common::run_spec(&settings, profile.clone())?;
-    let train = base.seed;
-    let held_out: Vec<u64> = (1..=a.seeds).map(|i| train + i).collect();
-    let ga_settings = a.tune.ga_settings(train);
+    if a.train_seeds == 0 {
+        bail!("--train-seeds must be at least 1");
+    }
+    let train: Vec<u64> = (0..a.train_seeds).map(|i| base.seed + i).collect();
+    let held_out: Vec<u64> = (0..a.seeds).map(|i| base.seed + a.train_seeds + i).collect();
+    let ga_settings = a.tune.ga_settings(base.seed);
     let started = std::time::Instant::now();
     let mut blocks = Vec::new();
     for &speed in &a.speeds {
@@ -71,7 +78,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
         let mut evaluations = [0; 2];
         for (k, kind) in [AbsorberKind::Ides, AbsorberKind::Ines].into_iter().enumerate() {
             let (s, _) = common::load_settings(&a.plant, Some(kind.name()))?;
-            let setup = tune_args_for(&a.tune, kind).setup(&s, base.with_params(s.params), vec![speed], vec![train])?;
+            let setup = tune_args_for(&a.tune, kind).setup(&s, base.with_params(s.params), vec![speed], train.clone())?;
             let bar = progress_bar(ga_settings.generations, &format!("{kind} at {speed} m/s"));
             let t = suspension::tune(setup, &ga_settings, |g| bar.set_position(g.generation as u64)).map_err(|e| anyhow!(e));
             bar.finish_and_clear();
@@ -80,8 +87,9 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             tuned.push(t.assessment.params);
         }
         // Every row is scored by the same problem machinery on training + held-out seeds.
-        let mut all_seeds = vec![train];
+        let mut all_seeds = train.clone();
         all_seeds.extend(&held_out);
+        let nt = train.len();
         let untuned = settings.params;
         let variants = [untuned, untuned, tuned[0], tuned[1]];
         let mut rows = Vec::new();
@@ -93,11 +101,11 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             let asses = problem.assess(&params).map_err(|e| anyhow!(e))?;
             let rms = |sc: &suspension::ScenarioResult| if i == 0 { sc.rms0 } else { sc.rms };
             let objective = |sc: &suspension::ScenarioResult| if i == 0 { 1.0 } else { sc.objective };
-            let rest = &asses.scenarios[1..];
+            let (first, rest) = asses.scenarios.split_at(nt);
             rows.push(Row {
                 params: if i == 0 { HalfCarParams { kind: AbsorberKind::Original, ..params } } else { params },
-                train: rms(&asses.scenarios[0]),
-                train_objective: objective(&asses.scenarios[0]),
+                train: first.iter().map(rms).collect(),
+                train_objective: first.iter().map(objective).collect(),
                 held_out: rest.iter().map(rms).collect(),
                 held_out_objective: rest.iter().map(objective).collect(),
                 change: rest.iter().map(|sc| rms(sc).zip_with(&sc.rms0, |x, y| 100.0 * (x / y - 1.0))).collect(),
@@ -131,11 +139,12 @@ pub fn run(a: &ReportArgs) -> Result<()> {
                                 .into()
                         };
                         let (lm, ls) = stats(&r.held_out_objective);
+                        let (tm, ts) = stats(&r.train_objective);
                         (
                             label.to_string(),
                             serde_json::json!({
                                 "params": r.params,
-                                "train": {"rms": common::rms_json(&r.train), "objective": r.train_objective},
+                                "train": {"rms": ms(&r.train), "objective": {"mean": tm, "std": ts}},
                                 "held_out": {"rms": ms(&r.held_out), "percent_change_vs_original": ms(&r.change),
                                              "objective": {"mean": lm, "std": ls}},
                             }),
@@ -147,7 +156,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             .collect();
         let out = serde_json::json!({
             "road": base.road.describe(),
-            "train_seed": train,
+            "train_seeds": train,
             "held_out_seeds": held_out,
             "duration": a.tune.duration,
             "warmup": a.tune.warmup,
@@ -159,7 +168,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "road {} | tuned on seed {} | held-out seeds {:?} | {} s runs, RMS over t > {} s | GA pop {} gens {} seed {} | {:.1} s wall",
+        "road {} | tuned on seeds {:?} | held-out seeds {:?} | {} s runs, RMS over t > {} s | GA pop {} gens {} seed {} | {:.1} s wall",
         base.road.describe(),
         train,
         held_out,
@@ -172,7 +181,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
     );
     for b in &blocks {
         println!("\n== {} m/s (GA evaluations: IDES {}, INES {})", b.speed, b.evaluations[0], b.evaluations[1]);
-        println!("{:<13} {:>22}   absorber front | rear (b kg, kb, cb)", "", "L train | held-out");
+        println!("{:<13} {:>24}   absorber front | rear (b kg, kb, cb)", "", "L train | held-out");
         for (label, r) in ROWS.iter().zip(&b.rows) {
             let (lm, ls) = stats(&r.held_out_objective);
             let abs = if r.params.kind.has_node() {
@@ -183,17 +192,18 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             } else {
                 "-".into()
             };
-            println!("{label:<13} {:>22}   {abs}", format!("{:.4} | {lm:.4} +- {ls:.4}", r.train_objective));
+            let (tm, _) = stats(&r.train_objective);
+            println!("{label:<13} {:>24}   {abs}", format!("{tm:.4} | {lm:.4} +- {ls:.4}"));
         }
-        print!("{:<13}", "RMS (train)");
+        print!("{:<13}", "RMS train");
         for (n, u) in Indicators::NAMES.iter().zip(Indicators::UNITS) {
             print!("{:>24}", format!("{} [{}]", n.to_uppercase(), u));
         }
         println!();
         for (label, r) in ROWS.iter().zip(&b.rows) {
             print!("{label:<13}");
-            for v in r.train.to_array() {
-                print!("{:>24}", format!("{v:.5e}"));
+            for j in 0..6 {
+                print!("{:>24}", format!("{:.5e}", stats(&column(&r.train, j)).0));
             }
             println!();
         }
@@ -220,10 +230,10 @@ fn tune_args_for(t: &TuneArgs, kind: AbsorberKind) -> TuneArgs {
     }
 }
 
-/// One panel per indicator: held-out mean RMS (training seed when there is none) per speed,
+/// One panel per indicator: held-out mean RMS (training mean when there is none) per speed,
 /// one bar per variant.
 fn bar_charts(blocks: &[SpeedBlock], held_out: bool) -> Vec<Chart> {
-    let which = if held_out { "held-out mean" } else { "training seed" };
+    let which = if held_out { "held-out mean" } else { "training mean" };
     (0..6)
         .map(|j| {
             let mut c = Chart::new(
@@ -236,11 +246,8 @@ fn bar_charts(blocks: &[SpeedBlock], held_out: bool) -> Vec<Chart> {
                     .iter()
                     .map(|b| {
                         let r = &b.rows[k];
-                        let v = if held_out {
-                            r.held_out.iter().map(|i| i.to_array()[j]).sum::<f64>() / r.held_out.len() as f64
-                        } else {
-                            r.train.to_array()[j]
-                        };
+                        let set = if held_out { &r.held_out } else { &r.train };
+                        let v = set.iter().map(|i| i.to_array()[j]).sum::<f64>() / set.len() as f64;
                         (b.speed, v)
                     })
                     .collect();

@@ -2,11 +2,8 @@
 //! (Deb 2000, "An efficient constraint handling method for genetic algorithms"), elitism, SBX
 //! crossover and bounded polynomial mutation. Knows nothing of suspensions.
 
-use super::{
-    check_bounds, feasibility_better, feasibility_cmp, offspring, random_population, Evaluator, GenerationStats,
-    Individual, Problem, Settings,
-};
-use rand::{Rng, SeedableRng};
+use super::{feasibility_better, feasibility_cmp, offspring, start, GenerationStats, Individual, Problem, Settings, Start};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// Outcome of a GA run.
@@ -28,12 +25,8 @@ pub fn minimize<P: Problem + ?Sized>(
     settings: &Settings,
     mut progress: impl FnMut(&GenerationStats),
 ) -> Result<GaResult, String> {
+    let Start { mut rng, mut evaluator, population: mut pop, fresh: n } = start(problem, settings)?;
     let bounds = problem.bounds();
-    check_bounds(bounds)?;
-    settings.validate(bounds.len())?;
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let mut evaluator = Evaluator::new(problem);
-    let (mut pop, n) = evaluator.evaluate(random_population(&mut rng, bounds, settings.population));
     sort_best_first(&mut pop);
     let mut history = vec![GenerationStats::of(1, &pop, n)];
     progress(&history[0]);

@@ -13,7 +13,7 @@ pub mod ga;
 pub mod nsga2;
 pub mod suspension;
 
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -210,6 +210,26 @@ impl<'a, P: Problem + ?Sized> Evaluator<'a, P> {
             .collect();
         (out, n)
     }
+}
+
+/// A run's beginning: settings and bounds checked, RNG seeded, the initial random
+/// population drawn and evaluated.
+pub(crate) struct Start<'a, P: Problem + ?Sized> {
+    pub rng: ChaCha8Rng,
+    pub evaluator: Evaluator<'a, P>,
+    pub population: Vec<Individual>,
+    /// Points evaluated for it.
+    pub fresh: usize,
+}
+
+pub(crate) fn start<'a, P: Problem + ?Sized>(problem: &'a P, settings: &Settings) -> Result<Start<'a, P>, String> {
+    let bounds = problem.bounds();
+    check_bounds(bounds)?;
+    settings.validate(bounds.len())?;
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let mut evaluator = Evaluator::new(problem);
+    let (population, fresh) = evaluator.evaluate(random_population(&mut rng, bounds, settings.population));
+    Ok(Start { rng, evaluator, population, fresh })
 }
 
 /// Uniform random points in the box.

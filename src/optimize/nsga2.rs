@@ -3,9 +3,8 @@
 //! violation dominates, two feasible points compare by Pareto dominance. Same SBX and
 //! polynomial mutation as [`super::ga`].
 
-use super::{check_bounds, offspring, random_population, Evaluation, Evaluator, GenerationStats, Individual, Problem, Settings};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use super::{offspring, start, Evaluation, GenerationStats, Individual, Problem, Settings, Start};
+use rand::Rng;
 
 /// Outcome of an NSGA-II run.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,16 +116,12 @@ pub fn minimize<P: Problem + ?Sized>(
     settings: &Settings,
     mut progress: impl FnMut(&GenerationStats),
 ) -> Result<Nsga2Result, String> {
-    let bounds = problem.bounds();
-    check_bounds(bounds)?;
-    settings.validate(bounds.len())?;
     if problem.n_objectives() < 2 {
         return Err("NSGA-II needs at least two objectives".into());
     }
+    let Start { mut rng, mut evaluator, population: mut pop, fresh } = start(problem, settings)?;
+    let bounds = problem.bounds();
     let n = settings.population;
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-    let mut evaluator = Evaluator::new(problem);
-    let (mut pop, fresh) = evaluator.evaluate(random_population(&mut rng, bounds, n));
     let mut history = vec![GenerationStats::of(1, &pop, fresh)];
     progress(&history[0]);
     for generation in 2..=settings.generations {

@@ -1,0 +1,37 @@
+//! `cargo bench --bench optimize`: wall time of the default GA tuning at 15 m/s (pop 50,
+//! 30 generations, SPEC 8 bounds) with a 10 s road (warm-up 2 s) and a 100 s road (warm-up
+//! 10 s), and the cost of one simulated step it is made of. Prints figures; asserts nothing
+//! (targets: <= 2 s and <= 20 s on the project's 2-core machine).
+
+use half_car::optimize::suspension::{self, TuningSetup};
+use half_car::optimize::Settings;
+use half_car::physics::{AbsorberKind, HalfCarParams};
+use half_car::road::RoadSpec;
+use half_car::sim::{self, RunSpec};
+use std::time::Instant;
+
+fn main() {
+    let run = RunSpec { params: HalfCarParams::defaults(AbsorberKind::Ides), speed: 15.0, road: RoadSpec::study_default(), seed: 1, dt: 1e-3 };
+    let threads = rayon::current_num_threads();
+    // Cost of one step of the loop every evaluation runs (single thread).
+    let t = Instant::now();
+    let s = sim::run_rms(&mut run.build(), 100.0, 10.0).expect("simulates");
+    let ns_step = t.elapsed().as_secs_f64() / 100_000.0 * 1e9;
+    println!("one IDES run: {ns_step:.0} ns per 1 ms step ({} samples, max {} sub-steps)", s.samples, s.max_substeps);
+    for (duration, warmup) in [(10.0, 2.0), (100.0, 10.0)] {
+        let setup = TuningSetup::new(run.clone(), duration, warmup);
+        let settings = Settings::default();
+        let t = Instant::now();
+        let tuned = suspension::tune(setup, &settings, |_| {}).expect("tunes");
+        let wall = t.elapsed().as_secs_f64();
+        let steps = tuned.ga.evaluations as f64 * duration / run.dt;
+        println!(
+            "optimize --speed 15, pop {} gens {}, {duration} s road: {wall:.2} s wall on {threads} threads, {} evaluations, L = {:.6}, {:.0} ns per step per thread",
+            settings.population,
+            settings.generations,
+            tuned.ga.evaluations,
+            tuned.assessment.objective,
+            wall * threads as f64 / steps * 1e9
+        );
+    }
+}
