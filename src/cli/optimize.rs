@@ -434,6 +434,30 @@ mod tests {
     }
 
     #[test]
+    fn tuned_file_resimulated_gives_the_printed_figures() {
+        // Tune briefly, write the file, load it as `simulate --params` does, run it and the
+        // original afresh: the RMS values and L must be the ones the tuning reported.
+        let settings = PlantSettings::default();
+        let base = settings.run_spec(None).unwrap();
+        let mut setup = TuningSetup::new(base, 3.0, 1.0);
+        setup.bounds = AbsorberBounds::defaults(crate::physics::AbsorberKind::Ides);
+        let ga = Settings { population: 8, generations: 3, seed: 4, ..Settings::default() };
+        let tuned = suspension::tune(setup, &ga, |_| {}).unwrap().assessment;
+        let text = yaml::write_params_file("half_car", &file_entries(&tuned_settings(&settings, &tuned).unwrap()), "t");
+        let loaded = common::settings_from_params_text(&text).unwrap();
+        let spec = loaded.run_spec(None).unwrap();
+        let rms = crate::sim::run_rms(&mut spec.build(), 3.0, 1.0).unwrap().rms;
+        let mut orig = spec.params;
+        orig.kind = AbsorberKind::Original;
+        let rms0 = crate::sim::run_rms(&mut spec.with_params(orig).build(), 3.0, 1.0).unwrap().rms;
+        let sc = &tuned.scenarios[0];
+        assert_eq!(rms, sc.rms);
+        assert_eq!(rms0, sc.rms0);
+        let l = 0.5 * rms.bpa / rms0.bpa + 0.5 * rms.bva / rms0.bva;
+        assert!((l / tuned.objective - 1.0).abs() < 1e-12, "{l} vs {}", tuned.objective);
+    }
+
+    #[test]
     fn bounds_flags_are_checked() {
         let d = Interval::new(1.0, 2.0);
         assert_eq!(parse_interval("--kb-bounds", Some("2000, 3000"), d).unwrap(), Interval::new(2000.0, 3000.0));
