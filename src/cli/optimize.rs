@@ -135,8 +135,9 @@ pub struct OptimizeArgs {
     /// Per-generation statistics as CSV (with --pareto: the front).
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
-    /// Also compute the NSGA-II front of (RMS BVA ratio, RMS BPA ratio); --plot then draws
-    /// the front with the weighted-sum optimum marked, --csv writes the front.
+    /// Also compute the NSGA-II front of (RMS BVA ratio, RMS BPA ratio), started from the GA's
+    /// final population; --plot then draws the front with the weighted-sum optimum marked,
+    /// --csv writes the front.
     #[arg(long)]
     pub pareto: bool,
 }
@@ -215,7 +216,10 @@ pub fn run(a: &OptimizeArgs) -> Result<()> {
     let ga_wall = started.elapsed().as_secs_f64();
     let front = if a.pareto {
         let bar = progress_bar(ga_settings.generations, "NSGA-II");
-        let f = suspension::pareto(setup.clone(), &ga_settings, tick(&bar)).map_err(|e| anyhow!(e));
+        // Start from the GA's final population: the front then contains or dominates the
+        // weighted-sum optimum (NSGA-II alone, with the same budget, converges less).
+        let start: Vec<Vec<f64>> = tuned.ga.population.iter().map(|i| i.x.clone()).collect();
+        let f = suspension::pareto(setup.clone(), &ga_settings, &start, tick(&bar)).map_err(|e| anyhow!(e));
         bar.finish_and_clear();
         Some(f?)
     } else {

@@ -25,7 +25,7 @@ pub fn minimize<P: Problem + ?Sized>(
     settings: &Settings,
     mut progress: impl FnMut(&GenerationStats),
 ) -> Result<GaResult, String> {
-    let Start { mut rng, mut evaluator, population: mut pop, fresh: n } = start(problem, settings)?;
+    let Start { mut rng, mut evaluator, population: mut pop, fresh: n } = start(problem, settings, &[])?;
     let bounds = problem.bounds();
     sort_best_first(&mut pop);
     let mut history = vec![GenerationStats::of(1, &pop, n)];

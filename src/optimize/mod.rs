@@ -222,13 +222,26 @@ pub(crate) struct Start<'a, P: Problem + ?Sized> {
     pub fresh: usize,
 }
 
-pub(crate) fn start<'a, P: Problem + ?Sized>(problem: &'a P, settings: &Settings) -> Result<Start<'a, P>, String> {
+/// `initial` points (clamped into the box, at most a population's worth) replace the first
+/// random ones; the random draws are made all the same, so the stream does not depend on them.
+pub(crate) fn start<'a, P: Problem + ?Sized>(
+    problem: &'a P,
+    settings: &Settings,
+    initial: &[Vec<f64>],
+) -> Result<Start<'a, P>, String> {
     let bounds = problem.bounds();
     check_bounds(bounds)?;
     settings.validate(bounds.len())?;
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
     let mut evaluator = Evaluator::new(problem);
-    let (population, fresh) = evaluator.evaluate(random_population(&mut rng, bounds, settings.population));
+    let mut xs = random_population(&mut rng, bounds, settings.population);
+    for (slot, given) in xs.iter_mut().zip(initial) {
+        if given.len() != bounds.len() {
+            return Err(format!("an initial point has {} variables, the problem {}", given.len(), bounds.len()));
+        }
+        *slot = given.iter().zip(bounds).map(|(v, &(lo, hi))| v.clamp(lo, hi)).collect();
+    }
+    let (population, fresh) = evaluator.evaluate(xs);
     Ok(Start { rng, evaluator, population, fresh })
 }
 

@@ -110,16 +110,18 @@ fn rank_and_crowding(pop: &[Individual]) -> (Vec<usize>, Vec<f64>) {
     (rank, crowd)
 }
 
-/// Minimise all objectives of `problem` under its constraints.
+/// Minimise all objectives of `problem` under its constraints. `initial` points (e.g. a
+/// single-objective optimum) join the first population in place of random ones.
 pub fn minimize<P: Problem + ?Sized>(
     problem: &P,
     settings: &Settings,
+    initial: &[Vec<f64>],
     mut progress: impl FnMut(&GenerationStats),
 ) -> Result<Nsga2Result, String> {
     if problem.n_objectives() < 2 {
         return Err("NSGA-II needs at least two objectives".into());
     }
-    let Start { mut rng, mut evaluator, population: mut pop, fresh } = start(problem, settings)?;
+    let Start { mut rng, mut evaluator, population: mut pop, fresh } = start(problem, settings, initial)?;
     let bounds = problem.bounds();
     let n = settings.population;
     let mut history = vec![GenerationStats::of(1, &pop, fresh)];
@@ -189,7 +191,7 @@ mod tests {
     #[test]
     fn front_of_constr_lies_on_the_closed_form() {
         let settings = Settings { population: 100, generations: 250, seed: 5, ..Settings::default() };
-        let r = minimize(&Constr, &settings, |_| {}).unwrap();
+        let r = minimize(&Constr, &settings, &[], |_| {}).unwrap();
         assert!(r.front.len() >= 60, "front has only {} points", r.front.len());
         // Relative distance above the true front, point by point (never below it: it is the
         // front). A GA converges slowly at the ends, so bound the worst and the typical point.
@@ -229,7 +231,7 @@ mod tests {
     #[test]
     fn same_seed_same_front_for_one_and_two_threads() {
         let settings = Settings { population: 24, generations: 10, seed: 2, ..Settings::default() };
-        let run = |threads: usize| with_threads(threads, || minimize(&Constr, &settings, |_| {}).unwrap());
+        let run = |threads: usize| with_threads(threads, || minimize(&Constr, &settings, &[], |_| {}).unwrap());
         assert_eq!(run(1), run(2));
     }
 }

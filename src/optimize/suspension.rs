@@ -392,10 +392,17 @@ pub struct Front {
     pub nsga2: nsga2::Nsga2Result,
 }
 
-/// NSGA-II front of (BVA ratio, BPA ratio) under the same constraints.
-pub fn pareto(setup: TuningSetup, settings: &Settings, progress: impl FnMut(&GenerationStats)) -> Result<Front, String> {
+/// NSGA-II front of (BVA ratio, BPA ratio) under the same constraints. `start_from`: decision
+/// vectors put into the first population (e.g. the weighted-sum GA's final population, so
+/// the front cannot end up dominated by the weighted-sum optimum).
+pub fn pareto(
+    setup: TuningSetup,
+    settings: &Settings,
+    start_from: &[Vec<f64>],
+    progress: impl FnMut(&GenerationStats),
+) -> Result<Front, String> {
     let problem = SuspensionProblem::new(setup, Goal::Pareto)?;
-    let result = nsga2::minimize(&problem, settings, progress)?;
+    let result = nsga2::minimize(&problem, settings, start_from, progress)?;
     let points = result.front.par_iter().map(|i: &Individual| problem.assess(&problem.params_of(&i.x))).collect::<Result<Vec<_>, _>>()?;
     Ok(Front { points, nsga2: result })
 }
