@@ -15,4 +15,5 @@ pub mod optimize;
 pub mod physics;
 pub mod plot;
 pub mod road;
+pub mod ros;
 pub mod sim;
