@@ -435,6 +435,15 @@ mod tests {
         assert_eq!((back.speed, back.road.seed, back.road.gq_n0, back.rate_hz), (35.0, 42, 256e-6, s.rate_hz));
         // Every entry names a table parameter (a typo would silently drop it).
         assert_eq!(file_entries(&s).len(), file_names(s.road.source).len());
+        // The ROS node's own loader (`half_car_node --ros-args --params-file`) agrees.
+        let path = std::env::temp_dir().join(format!("half_car_tuned_{}.yaml", std::process::id()));
+        std::fs::write(&path, &text).unwrap();
+        let ros_args = ["--ros-args".to_string(), "--params-file".to_string(), path.display().to_string()];
+        let a = crate::ros::args::parse(&ros_args, "half_car").unwrap();
+        let node_settings = crate::ros::node::settings_from_args(&a).unwrap();
+        std::fs::remove_file(&path).ok();
+        assert_eq!(node_settings.params, s.params);
+        assert_eq!((node_settings.speed, node_settings.road.seed), (35.0, 42));
     }
 
     #[test]
