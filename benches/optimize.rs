@@ -10,6 +10,16 @@ use half_car::road::RoadSpec;
 use half_car::sim::{self, RunSpec};
 use std::time::Instant;
 
+/// CPU time of this process (user + system), s, from /proc/self/stat (Linux; clock ticks of
+/// 1/100 s). The machine is shared, so wall time alone says little: CPU time / threads is the
+/// wall time on otherwise idle cores.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+}
+
 fn main() {
     let run = RunSpec { params: HalfCarParams::defaults(AbsorberKind::Ides), speed: 15.0, road: RoadSpec::study_default(), seed: 1, dt: 1e-3 };
     let threads = rayon::current_num_threads();
@@ -22,16 +32,19 @@ fn main() {
         let setup = TuningSetup::new(run.clone(), duration, warmup);
         let settings = Settings::default();
         let t = Instant::now();
+        let cpu0 = cpu_seconds();
         let tuned = suspension::tune(setup, &settings, |_| {}).expect("tunes");
         let wall = t.elapsed().as_secs_f64();
+        let cpu = cpu_seconds().zip(cpu0).map(|(b, a)| b - a).unwrap_or(f64::NAN);
         let steps = tuned.ga.evaluations as f64 * duration / run.dt;
         println!(
-            "optimize --speed 15, pop {} gens {}, {duration} s road: {wall:.2} s wall on {threads} threads, {} evaluations, L = {:.6}, {:.0} ns per step per thread",
+            "optimize --speed 15, pop {} gens {}, {duration} s road: {wall:.2} s wall on {threads} threads ({cpu:.2} s CPU, {:.2} s if the threads had idle cores), {} evaluations, L = {:.6}, {:.0} ns CPU per step",
             settings.population,
             settings.generations,
+            cpu / threads as f64,
             tuned.ga.evaluations,
             tuned.assessment.objective,
-            wall * threads as f64 / steps * 1e9
+            cpu / steps * 1e9
         );
     }
 }
