@@ -3,6 +3,8 @@
 pub mod common;
 pub mod compare;
 pub mod sdof;
+pub mod optimize;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
 pub mod validate_hbm;
@@ -30,6 +32,10 @@ pub enum Command {
     ValidateHbm(validate_hbm::ValidateArgs),
     /// SDOF absorber configurations I-IV under harmonic base motion (the study's Fig. 2).
     Sdof(sdof::SdofArgs),
+    /// Tune the IDES or INES with a GA (SPEC 8); --pareto adds the NSGA-II BVA/BPA front.
+    Optimize(optimize::OptimizeArgs),
+    /// The study's comparison: original, untuned IDES, tuned IDES, tuned INES at several speeds.
+    Report(report::ReportArgs),
 }
 
 /// Entry point of the `half_car` binary.
@@ -41,6 +47,8 @@ pub fn main() -> std::process::ExitCode {
         Command::Sweep(a) => sweep::run(&a),
         Command::ValidateHbm(a) => validate_hbm::run(&a),
         Command::Sdof(a) => sdof::run(&a),
+        Command::Optimize(a) => optimize::run(&a),
+        Command::Report(a) => report::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
