@@ -8,10 +8,12 @@
 pub mod analysis;
 pub mod cli;
 pub mod config;
+pub mod frequency_response;
 pub mod integrate;
 pub mod interface;
 pub mod io;
 pub mod metrics;
+pub mod optimize;
 pub mod physics;
 pub mod plot;
 pub mod recorder;

@@ -3,9 +3,14 @@
 pub mod analyze;
 pub mod common;
 pub mod compare;
+pub mod sdof;
+pub mod optimize;
+pub mod report;
 pub mod record_demo;
 pub mod record_info;
 pub mod simulate;
+pub mod sweep;
+pub mod validate_hbm;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +29,16 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run original, INES and IDES on identical roads over several seeds: the study's table.
     Compare(compare::CompareArgs),
+    /// Harmonic frequency response by harmonic balance + pseudo-arc-length continuation.
+    Sweep(sweep::SweepArgs),
+    /// Time-domain steady-state amplitudes beside the harmonic balance (the study's Fig. 5).
+    ValidateHbm(validate_hbm::ValidateArgs),
+    /// SDOF absorber configurations I-IV under harmonic base motion (the study's Fig. 2).
+    Sdof(sdof::SdofArgs),
+    /// Tune the IDES or INES with a GA (SPEC 8); --pareto adds the NSGA-II BVA/BPA front.
+    Optimize(optimize::OptimizeArgs),
+    /// The study's comparison: original, untuned IDES, tuned IDES, tuned INES at several speeds.
+    Report(report::ReportArgs),
     /// RMS of the six indicators from an MCAP recording, per parameter segment, with plots.
     Analyze(analyze::AnalyzeArgs),
     /// Channels, types, message counts and time span of an MCAP recording (like `ros2 bag info`).
@@ -39,6 +54,11 @@ pub fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::ValidateHbm(a) => validate_hbm::run(&a),
+        Command::Sdof(a) => sdof::run(&a),
+        Command::Optimize(a) => optimize::run(&a),
+        Command::Report(a) => report::run(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::RecordInfo(a) => record_info::run(&a),
         Command::RecordDemo(a) => record_demo::run(&a),
