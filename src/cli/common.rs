@@ -24,7 +24,7 @@ pub enum RoadArg {
     Csv(PathBuf),
 }
 
-pub const ROAD_HELP: &str = "Road: iso:A..H (ISO 8608 class geometric mean), gq:64e-6 (Gq(n0) in m^3), harmonic:0.04@1.5 (amplitude m @ frequency Hz) or csv:PATH (columns t, zf[, zr]). Default: gq:64e-6, the study's road (which it calls class C; it is the class B mean)";
+pub const ROAD_HELP: &str = "Road: iso:A..H (ISO 8608 class geometric mean), gq:64e-6 (Gq(n0) in m^3), harmonic:0.04@1.5 (amplitude m @ frequency Hz) or csv:PATH (columns t, zf[, zr]) / file:REC.mcap (the road of a recording). Default: gq:64e-6, the study's road (which it calls class C; it is the class B mean)";
 
 impl std::str::FromStr for RoadArg {
     type Err = String;
@@ -42,7 +42,8 @@ impl std::str::FromStr for RoadArg {
                 let (a, f) = rest.split_once('@').ok_or_else(|| format!("harmonic road '{s}': write harmonic:AMPLITUDE@FREQUENCY, e.g. harmonic:0.04@1.5"))?;
                 Ok(RoadArg::Harmonic { amplitude: num(a, "amplitude")?, frequency: num(f, "frequency")? })
             }
-            "csv" if !rest.is_empty() => Ok(RoadArg::Csv(PathBuf::from(rest))),
+            // `file:` reads the same way; a `.mcap` recording replays its recorded road.
+            "csv" | "file" if !rest.is_empty() => Ok(RoadArg::Csv(PathBuf::from(rest))),
             _ => Err(format!("road '{s}' not understood: {ROAD_HELP}")),
         }
     }
@@ -70,13 +71,13 @@ pub struct PlantArgs {
 /// Settings from defaults, then the params file, then the flags; plus the road samples of a
 /// CSV road. `variant` (an absorber name) is applied like a `-p absorber:=...`.
 pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSettings, Option<Arc<RoadSamples>>)> {
-    let mut changes: Vec<(String, ParamValue)> = Vec::new();
-    if let Some(path) = &args.params {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read params file {}", path.display()))?;
-        changes = yaml::parse_params_file(&text, "/half_car").map_err(|e| anyhow!("params file {}: {e}", path.display()))?;
-    }
-    let base = table::apply(&PlantSettings::default(), &changes, Typing::Lenient, false)
-        .map_err(|e| anyhow!("params file: {e}"))?;
+    let base = match &args.params {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read params file {}", path.display()))?;
+            settings_from_params_text(&text).with_context(|| format!("params file {}", path.display()))?
+        }
+        None => PlantSettings::default(),
+    };
     let mut flags: Vec<(String, ParamValue)> = Vec::new();
     let mut set = |n: &str, v: ParamValue| flags.push((n.to_string(), v));
     if let Some(v) = variant {
@@ -126,6 +127,12 @@ pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSe
         bail!("road.source 'topic' needs the ROS node; use --road csv:PATH to drive a recorded road offline");
     }
     Ok((settings, profile))
+}
+
+/// Settings from the defaults and a parameter file's text (section of node `/half_car`).
+pub fn settings_from_params_text(text: &str) -> Result<PlantSettings> {
+    let changes = yaml::parse_params_file(text, "/half_car").map_err(|e| anyhow!(e))?;
+    table::apply(&PlantSettings::default(), &changes, Typing::Lenient, false).map_err(|e| anyhow!("{e}"))
 }
 
 /// The run spec of loaded settings.

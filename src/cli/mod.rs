@@ -1,8 +1,13 @@
 //! The `half_car` command line: thin wrappers that parse arguments, call the model and print.
 
+pub mod analyze;
 pub mod common;
 pub mod compare;
 pub mod sdof;
+pub mod optimize;
+pub mod report;
+pub mod record_demo;
+pub mod record_info;
 pub mod simulate;
 pub mod sweep;
 pub mod validate_hbm;
@@ -30,6 +35,17 @@ pub enum Command {
     ValidateHbm(validate_hbm::ValidateArgs),
     /// SDOF absorber configurations I-IV under harmonic base motion (the study's Fig. 2).
     Sdof(sdof::SdofArgs),
+    /// Tune the IDES or INES with a GA (SPEC 8); --pareto adds the NSGA-II BVA/BPA front.
+    Optimize(optimize::OptimizeArgs),
+    /// The study's comparison: original, untuned IDES, tuned IDES, tuned INES at several speeds.
+    Report(report::ReportArgs),
+    /// RMS of the six indicators from an MCAP recording, per parameter segment, with plots.
+    Analyze(analyze::AnalyzeArgs),
+    /// Channels, types, message counts and time span of an MCAP recording (like `ros2 bag info`).
+    RecordInfo(record_info::RecordInfoArgs),
+    /// Record a simulated run through the recorder, as the node would (for tests and samples).
+    #[command(hide = true)]
+    RecordDemo(record_demo::RecordDemoArgs),
 }
 
 /// Entry point of the `half_car` binary.
@@ -41,6 +57,11 @@ pub fn main() -> std::process::ExitCode {
         Command::Sweep(a) => sweep::run(&a),
         Command::ValidateHbm(a) => validate_hbm::run(&a),
         Command::Sdof(a) => sdof::run(&a),
+        Command::Optimize(a) => optimize::run(&a),
+        Command::Report(a) => report::run(&a),
+        Command::Analyze(a) => analyze::run(&a),
+        Command::RecordInfo(a) => record_info::run(&a),
+        Command::RecordDemo(a) => record_demo::run(&a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -69,6 +69,7 @@ pub struct TopicNames {
     pub actuator_force: String,
     pub diagnostics: String,
     pub clock: String,
+    pub parameter_events: String,
 }
 
 impl TopicNames {
@@ -80,6 +81,7 @@ impl TopicNames {
             actuator_force: a.resolve("~/actuator_force"),
             diagnostics: a.resolve("/diagnostics"),
             clock: a.resolve("/clock"),
+            parameter_events: "/parameter_events".to_string(),
         }
     }
 }
@@ -145,6 +147,12 @@ impl PlantIo for DdsIo {
     fn sink_dropped(&self) -> u64 {
         self.sink.as_ref().map_or(0, |s| s.dropped())
     }
+    fn record_parameter_event(&mut self, ev: &ParameterEvent) {
+        self.tap(|n| &n.parameter_events, "rcl_interfaces/msg/ParameterEvent", Some(&ev.stamp), ev);
+    }
+    fn sink_error(&self) -> Option<String> {
+        self.sink.as_ref().and_then(|s| s.error())
+    }
 }
 
 /// The six parameter services and the event publisher, on their own thread.
@@ -162,7 +170,6 @@ struct ParamServer {
     log: Sender<LogLine>,
     /// The loop's clocks: event stamps, and the time a new road must catch up to.
     clock: Arc<plant_loop::SharedClock>,
-    sink: Option<Box<dyn MessageSink>>,
 }
 
 fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>>
@@ -186,16 +193,11 @@ impl ParamServer {
         Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
     }
 
-    fn announce(&mut self, new: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>, changed: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>) {
+    fn announce(&self, new: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>, changed: Vec<ros2_interfaces_jazzy_serde::rcl_interfaces::msg::Parameter>) {
         if new.is_empty() && changed.is_empty() {
             return;
         }
         let ev = params::event(&self.fqn, self.stamp(), new, changed);
-        if let Some(sink) = &mut self.sink {
-            if let Some(t) = Tapped::encode("/parameter_events", "rcl_interfaces/msg/ParameterEvent", Some(&ev.stamp), &ev) {
-                sink.offer(t);
-            }
-        }
         let _ = self.events.publish(ev);
     }
 
@@ -323,10 +325,9 @@ fn domain_id() -> Result<u16> {
 #[derive(Default)]
 pub struct NodeExtras {
     /// Every message the loop publishes or receives (metrics, state, clock, diagnostics, road,
-    /// actuator_force); called on the integration thread.
+    /// actuator_force) and the parameter events, stamped when they took effect; called on the
+    /// integration thread.
     pub sink: Option<Box<dyn MessageSink>>,
-    /// Every `/parameter_events` message the node publishes; called on the parameter thread.
-    pub parameter_sink: Option<Box<dyn MessageSink>>,
 }
 
 /// Run the node until SIGINT/SIGTERM or `stop_after_s`; returns the loop's summary.
@@ -338,6 +339,13 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     let fqn = args.fully_qualified_name();
 
     let stop = stop_on_signals()?;
+
+    // The recorder (record.enabled) unless the embedder brought its own sink.
+    let recorder = match (&extras.sink, settings.record_enabled) {
+        (None, true) => Some(super::record::start(&settings, &names)),
+        _ => None,
+    };
+    let sink = extras.sink.or_else(|| recorder.as_ref().map(|r| Box::new(super::record::RecorderSink::new(r.clone())) as Box<dyn MessageSink>));
 
     let (context, mut node) = create_node(args)?;
 
@@ -357,14 +365,14 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         road: node.create_subscription(&t_road, None).map_err(se)?,
         actuator: node.create_subscription(&t_act, None).map_err(se)?,
         names: names.clone(),
-        sink: extras.sink,
+        sink,
     };
 
     let (retune_tx, retune_rx) = channel::<Retune>();
     let (log_tx, log_rx) = channel::<LogLine>();
     let mut plant = PlantLoop::new(settings.clone(), sim, io, &fqn, log_tx.clone());
     let events_topic = context.get_parameter_events_topic();
-    let mut params = ParamServer {
+    let params = ParamServer {
         describe: create_server(&mut node, &fqn, "describe_parameters", "DescribeParameters")?,
         get_types: create_server(&mut node, &fqn, "get_parameter_types", "GetParameterTypes")?,
         get: create_server(&mut node, &fqn, "get_parameters", "GetParameters")?,
@@ -377,7 +385,6 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         retunes: retune_tx,
         log: log_tx.clone(),
         clock: plant.clock(),
-        sink: extras.parameter_sink,
     };
     params.announce(params::all(&settings), Vec::new());
 
@@ -433,6 +440,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     }
     param_stop.store(true, Ordering::Relaxed);
     let _ = param_thread.join();
+    if let Some(r) = recorder {
+        emit(super::record::finish(r));
+    }
     drop(rosout);
     leave_graph(context, node, spin_thread);
     Ok(summary)

@@ -9,10 +9,10 @@ use super::diagnostics::{self, Counters, Histogram, Snapshot, Window};
 use crate::config::{PlantSettings, RoadSource};
 use crate::interface::{ActuatorForce, Header, Metrics, RoadProfile, State, Time};
 use crate::metrics::WindowRms;
-use crate::physics::Ix;
 use crate::road::{AnyRoad, ProfileRoad, RoadSamples, RoadSpec};
 use crate::sim::{Sample, Simulation};
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
+use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::ParameterEvent;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
@@ -113,6 +113,14 @@ pub trait PlantIo {
     /// Messages a recorder sink had to drop so far.
     fn sink_dropped(&self) -> u64 {
         0
+    }
+    /// Hand a parameter event to the recorder sink only (the parameter thread publishes its
+    /// own on DDS). The loop stamps it with the time the change took effect: samples after it
+    /// ran with the new values, which is what `half_car analyze` splits segments on.
+    fn record_parameter_event(&mut self, _ev: &ParameterEvent) {}
+    /// Why the recorder sink stopped, if it did (an unwritable path, a full disk).
+    fn sink_error(&self) -> Option<String> {
+        None
     }
 }
 
@@ -293,6 +301,11 @@ impl<I: PlantIo> PlantLoop<I> {
 
     fn apply(&mut self, r: Retune) {
         let old = std::mem::replace(&mut self.settings, r.settings);
+        let changed = super::params::changed(&old, &self.settings);
+        if !changed.is_empty() {
+            let ev = super::params::event(&self.name, self.stamp(self.sim.time()), Vec::new(), changed);
+            self.io.record_parameter_event(&ev);
+        }
         let new = &self.settings;
         if old.params != new.params {
             self.sim.set_params(new.params);
@@ -380,41 +393,12 @@ impl<I: PlantIo> PlantLoop<I> {
     }
 
     fn publish(&mut self, s: &Sample) {
+        use crate::recorder::messages::{metrics_msg, state_msg};
         let header = Header { stamp: self.stamp(s.t), frame_id: self.frame_id.clone() };
-        let absorber = self.settings.params.kind.name().to_string();
-        let i = &s.indicators;
-        let r = self.window.rms();
-        let m = Metrics {
-            header: header.clone(),
-            absorber: absorber.clone(),
-            body_vertical_accel: i.bva,
-            body_pitch_accel: i.bpa,
-            front_suspension_deflection: i.sdf,
-            rear_suspension_deflection: i.sdr,
-            front_dynamic_tire_load: i.dtlf,
-            rear_dynamic_tire_load: i.dtlr,
-            body_vertical_accel_rms: r.bva,
-            body_pitch_accel_rms: r.bpa,
-            front_suspension_deflection_rms: r.sdf,
-            rear_suspension_deflection_rms: r.sdr,
-            front_dynamic_tire_load_rms: r.dtlf,
-            rear_dynamic_tire_load_rms: r.dtlr,
-            rms_window: self.window.len() as f64 * self.sim.dt(),
-        };
-        // The state vector in its layout order (SPEC 2; checked at compile time below).
-        let [body_z, body_pitch, front_wheel_z, rear_wheel_z, body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_z, rear_node_z, front_node_vz, rear_node_vz] =
-            s.state;
-        let st = State {
-            header,
-            absorber,
-            body_z, body_pitch, front_wheel_z, rear_wheel_z, front_node_z, rear_node_z,
-            body_vz, body_pitch_rate, front_wheel_vz, rear_wheel_vz, front_node_vz, rear_node_vz,
-            front_road_z: s.inputs.road[0],
-            rear_road_z: s.inputs.road[1],
-            front_actuator_force: s.inputs.actuator[0],
-            rear_actuator_force: s.inputs.actuator[1],
-            substeps: s.substeps,
-        };
+        let kind = self.settings.params.kind;
+        let window_s = self.window.len() as f64 * self.sim.dt();
+        let m = metrics_msg(s, kind, header.clone(), &self.window.rms(), window_s);
+        let st = state_msg(s, kind, header);
         let stamp = st.header.stamp.clone();
         let mut errs = 0;
         errs += self.io.publish_metrics(&m).is_err() as u64;
@@ -448,6 +432,8 @@ impl<I: PlantIo> PlantLoop<I> {
             self.time_base_ns = wall_ns();
         }
         self.clock.ros_ns.store(self.time_base_ns, Ordering::Relaxed);
+        let declared = super::params::event(&self.name, self.stamp(self.sim.time()), super::params::all(&self.settings), Vec::new());
+        self.io.record_parameter_event(&declared);
         let mut seg = self.segment(start_ns);
         let mut hist = Histogram::default();
         let mut diag_window = Window::default();
@@ -582,6 +568,11 @@ impl<I: PlantIo> PlantLoop<I> {
 
     fn publish_diagnostics_now(&mut self, w: &mut Window, overruns: u64, rejected: u64, drift: Option<f64>, rtf: f64) {
         self.counters.sink_dropped = self.io.sink_dropped();
+        let sink_error = self.io.sink_error().unwrap_or_default();
+        if sink_error != self.counters.sink_error {
+            self.say(Level::Error, format!("recording stopped: {sink_error}"));
+            self.counters.sink_error = sink_error;
+        }
         let header = Header { stamp: self.stamp(self.sim.time()), frame_id: String::new() };
         let mode = mode_name(&self.settings);
         let snap = Snapshot {
@@ -600,12 +591,6 @@ impl<I: PlantIo> PlantLoop<I> {
         }
     }
 }
-
-// The destructuring in `publish` assumes this layout of the state vector.
-const _: () = assert!(
-    Ix::ZS == 0 && Ix::PHI == 1 && Ix::ZUF == 2 && Ix::ZUR == 3 && Ix::VZS == 4 && Ix::VPHI == 5
-        && Ix::VUF == 6 && Ix::VUR == 7 && Ix::ZBF == 8 && Ix::ZBR == 9 && Ix::VBF == 10 && Ix::VBR == 11
-);
 
 /// Publication slot of time `t`; the tolerance keeps `k/publish_rate_hz` in slot k despite rounding.
 fn publish_index(s: &PlantSettings, t: f64) -> u64 {
