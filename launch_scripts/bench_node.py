@@ -49,7 +49,9 @@ def summary_of(stderr_text):
 
 
 def run_node(args, log):
-    return subprocess.Popen([str(BIN / "half_car_node"), "--ros-args", "-p", "status_period_s:=0.0", *args],
+    # The node records (record.enabled defaults to true): into the temp folder, not the repo.
+    rec = f"record.path:={Path(log).with_suffix('.mcap')}"
+    return subprocess.Popen([str(BIN / "half_car_node"), "--ros-args", "-p", "status_period_s:=0.0", "-p", rec, *args],
                             stdout=subprocess.DEVNULL, stderr=open(log, "w"))
 
 
