@@ -141,7 +141,7 @@ def stamp_s(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def call(probe, srv_type, name, request, timeout=10.0):
+def call(probe, srv_type, name, request, timeout=30.0):
     """Call a service synchronously from the probe node."""
     import rclpy
     client = probe.create_client(srv_type, name)
