@@ -311,7 +311,7 @@ pub struct HalfCarHarmonic {
 
 impl HalfCarHarmonic {
     pub fn new(plant: HalfCar, amplitude: f64, speed: f64) -> Self {
-        let delay = crate::road::wheelbase_delay(plant.params.vehicle.wheelbase(), speed);
+        let delay = crate::road::wheelbase_delay(plant.params().vehicle.wheelbase(), speed);
         HalfCarHarmonic { parts: LinearParts::of(&plant), plant, amplitude, delay }
     }
 
@@ -419,7 +419,7 @@ impl FirstHarmonic {
         if kind.has_node() {
             let sc = s.amplitude;
             for i in 0..2 {
-                let a = s.plant.params.absorber(i);
+                let a = s.plant.params().absorber(i);
                 let dphasor: C64 = (0..N_STATES).map(|col| x[col] * p.grad_d[i][col]).sum();
                 let big_s = dphasor.norm_sqr() * sc * sc;
                 let (k_eq, c_eq, dk, dc) = describing_function(kind, a.kb, a.cb, big_s);

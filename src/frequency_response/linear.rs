@@ -43,10 +43,10 @@ pub struct LinearParts {
 impl LinearParts {
     pub fn of(plant: &HalfCar) -> Self {
         let kind = plant.kind();
-        let zero = AbsorberParams { kb: 0.0, cb: 0.0, ..*plant.params.absorber(0) };
-        let zero_r = AbsorberParams { kb: 0.0, cb: 0.0, ..*plant.params.absorber(1) };
+        let zero = AbsorberParams { kb: 0.0, cb: 0.0, ..*plant.params().absorber(0) };
+        let zero_r = AbsorberParams { kb: 0.0, cb: 0.0, ..*plant.params().absorber(1) };
         // The same plant with its branch forces switched off: affine in state and road.
-        let lin = HalfCar::new(HalfCarParams { front: zero, rear: zero_r, ..plant.params });
+        let lin = HalfCar::new(HalfCarParams { front: zero, rear: zero_r, ..*plant.params() });
         let none = HalfCarInputs::default();
         let mut l = [[0.0; N_STATES]; N_STATES];
         for c in 0..N_STATES {
@@ -71,7 +71,7 @@ impl LinearParts {
             for i in 0..2 {
                 // A unit linear branch spring on axle i only (IDES law with kb = 1, cb = 0):
                 // at x = -e_zb_i the deflection is D_i = +1, so the force is Fb_i = 1.
-                let mut p = HalfCarParams { kind: AbsorberKind::Ides, front: zero, rear: zero_r, ..plant.params };
+                let mut p = HalfCarParams { kind: AbsorberKind::Ides, front: zero, rear: zero_r, ..*plant.params() };
                 if i == 0 {
                     p.front.kb = 1.0;
                 } else {
@@ -101,7 +101,7 @@ impl LinearParts {
             for i in 0..2 {
                 let d: f64 = (0..N_STATES).map(|c| self.grad_d[i][c] * x[c]).sum();
                 let dv: f64 = (0..N_STATES).map(|c| self.grad_dv[i][c] * x[c]).sum();
-                let (kd, kv) = plant.params.absorber(i).branch_gradient(plant.kind(), d, dv);
+                let (kd, kv) = plant.params().absorber(i).branch_gradient(plant.kind(), d, dv);
                 for r in 0..N_STATES {
                     if self.g[i][r] != 0.0 {
                         for c in 0..N_STATES {

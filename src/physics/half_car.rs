@@ -65,7 +65,8 @@ struct AxleForces {
 /// The half-car plant: parameters plus the equations. Cheap to copy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HalfCar {
-    pub params: HalfCarParams,
+    /// Private: the caches below derive from it; build a new plant to change it.
+    params: HalfCarParams,
     /// The state-independent part of [`HalfCar::max_rate`] (wheel and body modes of the
     /// passive suspension), computed once.
     passive_rate: f64,
@@ -87,6 +88,10 @@ impl HalfCar {
             plant.node_m_inv[i] = inv[4 + i] + inv[2 + i] + inv[0] + plant.arm(i).powi(2) * inv[1];
         }
         plant
+    }
+
+    pub fn params(&self) -> &HalfCarParams {
+        &self.params
     }
 
     pub fn kind(&self) -> AbsorberKind {

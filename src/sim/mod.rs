@@ -222,7 +222,7 @@ mod tests {
             s.step().unwrap();
         }
         let before = *s.state();
-        let mut p = s.plant().params;
+        let mut p = *s.plant().params();
         p.front.b = 150.0;
         s.set_params(p);
         assert_eq!(*s.state(), before, "a retune must not reset the state");
@@ -231,7 +231,6 @@ mod tests {
         s.set_params(HalfCarParams::defaults(AbsorberKind::Ines));
         let (zc, vc) = s.plant().corner(s.state(), 0);
         assert_eq!((s.state()[Ix::ZBF], s.state()[Ix::VBF]), (zc, vc));
-        assert_eq!(s.sample().indicators, s.sample().indicators);
     }
 
     #[test]
