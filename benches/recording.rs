@@ -81,7 +81,10 @@ fn main() {
     let settings = PlantSettings::default();
     let dir = std::env::temp_dir().join(format!("half_car_rec_bench_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    println!("recording bench: State + Metrics + /clock at 1 kHz, /diagnostics at 1 Hz, parameter events; zstd level 3");
+    println!(
+        "recording bench: State + Metrics + /clock at 1 kHz, /diagnostics at 1 Hz, parameter events; zstd level {}",
+        half_car::recorder::RecorderOptions::new("x").zstd_level
+    );
 
     let paced = samples(&settings, PACED_S);
     // The pacing alone (a sleep to each 1 ms deadline), which a real-time loop pays anyway.

@@ -134,7 +134,7 @@ impl RecorderOptions {
             queue: 16_384,
             flush_period: Duration::from_millis(500),
             chunk_size: 4 << 20,
-            zstd_level: 3,
+            zstd_level: 1,
             wait_when_full: false,
         }
     }
