@@ -97,10 +97,10 @@ pub mod cdr {
     const HEADER_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
     pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, String> {
-        let body = cdr_encoding::to_vec::<T, LittleEndian>(msg).map_err(|e| format!("CDR encode: {e}"))?;
-        let mut out = Vec::with_capacity(body.len() + 4);
+        // One buffer: the serializer aligns relative to its own start, i.e. after the header.
+        let mut out = Vec::with_capacity(4 + 2 * std::mem::size_of_val(msg));
         out.extend_from_slice(&HEADER_LE);
-        out.extend_from_slice(&body);
+        cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, msg).map_err(|e| format!("CDR encode: {e}"))?;
         Ok(out)
     }
 

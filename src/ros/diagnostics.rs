@@ -69,6 +69,8 @@ pub struct Counters {
     /// Deadlines that passed while a previous tick was still late (their steps were integrated
     /// by the late tick).
     pub overruns: u64,
+    /// Steps run before their deadline because an input arrived (at most one step ahead).
+    pub early_steps: u64,
     pub road_rejected_nonfinite: u64,
     pub road_rejected_out_of_order: u64,
     pub road_ignored_not_topic: u64,
@@ -150,6 +152,7 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, overruns_in_
         ("overruns_in_window", overruns_in_window.to_string()),
         ("overruns_total", c.overruns.to_string()),
         ("ticks_total", c.ticks.to_string()),
+        ("early_steps_on_input", c.early_steps.to_string()),
         ("road_rejected_nonfinite", c.road_rejected_nonfinite.to_string()),
         ("road_rejected_out_of_order", c.road_rejected_out_of_order.to_string()),
         ("road_ignored_not_topic_source", c.road_ignored_not_topic.to_string()),

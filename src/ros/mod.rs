@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod diagnostics;
+pub mod input_wait;
 pub mod node;
 pub mod params;
 pub mod plant_loop;

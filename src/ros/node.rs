@@ -7,8 +7,9 @@
 //! builds new roads incl. file reads); the spinner (discovery); main (signals, log lines).
 
 use super::args::RosArgs;
+use super::input_wait::InputWaiter;
 use super::params;
-use super::plant_loop::{self, Level, LogLine, PlantIo, PlantLoop, Retune, Summary};
+use super::plant_loop::{self, Level, LogLine, PlantIo, PlantLoop, Retune, Summary, Wake};
 use super::sink::{MessageSink, Tapped};
 use crate::config::table::{self, Typing};
 use crate::config::{PlantSettings, RoadSource};
@@ -60,28 +61,28 @@ fn parameter_events_qos() -> QosProfile {
     default_qos().history(History::KeepLast { depth: 1000 })
 }
 
-/// The node's topic names after resolution and remapping.
+/// The node's topic names after resolution and remapping (shared with every tapped message).
 #[derive(Clone, Debug)]
 pub struct TopicNames {
-    pub metrics: String,
-    pub state: String,
-    pub road: String,
-    pub actuator_force: String,
-    pub diagnostics: String,
-    pub clock: String,
-    pub parameter_events: String,
+    pub metrics: Arc<str>,
+    pub state: Arc<str>,
+    pub road: Arc<str>,
+    pub actuator_force: Arc<str>,
+    pub diagnostics: Arc<str>,
+    pub clock: Arc<str>,
+    pub parameter_events: Arc<str>,
 }
 
 impl TopicNames {
     pub fn resolve(a: &RosArgs) -> TopicNames {
         TopicNames {
-            metrics: a.resolve("~/metrics"),
-            state: a.resolve("~/state"),
-            road: a.resolve("~/road"),
-            actuator_force: a.resolve("~/actuator_force"),
-            diagnostics: a.resolve("/diagnostics"),
-            clock: a.resolve("/clock"),
-            parameter_events: "/parameter_events".to_string(),
+            metrics: a.resolve("~/metrics").into(),
+            state: a.resolve("~/state").into(),
+            road: a.resolve("~/road").into(),
+            actuator_force: a.resolve("~/actuator_force").into(),
+            diagnostics: a.resolve("/diagnostics").into(),
+            clock: a.resolve("/clock").into(),
+            parameter_events: "/parameter_events".into(),
         }
     }
 }
@@ -100,10 +101,22 @@ pub struct DdsIo {
     actuator: Subscription<ActuatorForce>,
     names: TopicNames,
     sink: Option<Box<dyn MessageSink>>,
+    /// Wakes the loop when `road` or `actuator_force` has a message; `None` if it could not
+    /// be set up (then inputs are taken at the next tick).
+    waiter: Option<InputWaiter>,
 }
 
 impl DdsIo {
-    fn tap<T: serde::Serialize>(&mut self, topic: fn(&TopicNames) -> &String, type_name: &'static str, stamp: Option<&Time>, msg: &T) {
+    /// Let the loop's wait end on the arrival of a road sample or an actuator force.
+    fn wake_on_inputs(&mut self) -> std::io::Result<()> {
+        let mut w = InputWaiter::new()?;
+        w.add_input(&mut self.road)?;
+        w.add_input(&mut self.actuator)?;
+        self.waiter = Some(w);
+        Ok(())
+    }
+
+    fn tap<T: serde::Serialize>(&mut self, topic: fn(&TopicNames) -> &Arc<str>, type_name: &'static str, stamp: Option<&Time>, msg: &T) {
         if let Some(sink) = &mut self.sink {
             if let Some(t) = Tapped::encode(topic(&self.names), type_name, stamp, msg) {
                 sink.offer(t);
@@ -117,13 +130,22 @@ fn write<T: serde::Serialize>(p: &Publisher<T>, m: T) -> Result<(), String> {
 }
 
 impl PlantIo for DdsIo {
-    fn publish_metrics(&mut self, m: &Metrics) -> Result<(), String> {
-        self.tap(|n| &n.metrics, "half_car_msgs/msg/Metrics", Some(&m.header.stamp), m);
-        write(&self.metrics, m.clone())
+    fn wait(&mut self, deadline_ns: u64) -> Wake {
+        match &mut self.waiter {
+            Some(w) => w.wait(deadline_ns),
+            None => {
+                plant_loop::sleep_until(deadline_ns);
+                Wake::Deadline
+            }
+        }
     }
-    fn publish_state(&mut self, s: &State) -> Result<(), String> {
-        self.tap(|n| &n.state, "half_car_msgs/msg/State", Some(&s.header.stamp), s);
-        write(&self.state, s.clone())
+    fn publish_metrics(&mut self, m: Metrics) -> Result<(), String> {
+        self.tap(|n| &n.metrics, "half_car_msgs/msg/Metrics", Some(&m.header.stamp), &m);
+        write(&self.metrics, m)
+    }
+    fn publish_state(&mut self, s: State) -> Result<(), String> {
+        self.tap(|n| &n.state, "half_car_msgs/msg/State", Some(&s.header.stamp), &s);
+        write(&self.state, s)
     }
     fn publish_clock(&mut self, t: Time) -> Result<(), String> {
         let c = Clock { clock: t };
@@ -357,7 +379,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     let t_clock = topic(&node, &names.clock, "rosgraph_msgs", "Clock")?;
     let pe = |e| anyhow!("cannot create publisher: {e:?}");
     let se = |e| anyhow!("cannot create subscription: {e:?}");
-    let io = DdsIo {
+    let mut io = DdsIo {
         metrics: node.create_publisher(&t_metrics, Some(loop_qos())).map_err(pe)?,
         state: node.create_publisher(&t_state, Some(loop_qos())).map_err(pe)?,
         clock: node.create_publisher(&t_clock, Some(loop_qos())).map_err(pe)?,
@@ -366,7 +388,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         actuator: node.create_subscription(&t_act, None).map_err(se)?,
         names: names.clone(),
         sink,
+        waiter: None,
     };
+    let wake_error = io.wake_on_inputs().err();
 
     let (retune_tx, retune_rx) = channel::<Retune>();
     let (log_tx, log_rx) = channel::<LogLine>();
@@ -427,6 +451,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
             names.actuator_force
         ),
     });
+    if let Some(e) = wake_error {
+        emit(LogLine { level: Level::Warn, text: format!("inputs are taken at the next tick only (cannot wait on them: {e})") });
+    }
     // Main thread: relay log lines until the loop ends (signal or stop_after_s).
     while !loop_thread.is_finished() {
         if let Ok(l) = log_rx.recv_timeout(Duration::from_millis(50)) {

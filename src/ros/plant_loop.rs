@@ -33,8 +33,11 @@ pub fn wall_ns() -> u64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
-/// Sleep until an absolute CLOCK_MONOTONIC time (no relative-sleep drift).
-fn sleep_until(deadline_ns: u64) {
+/// Sleep until an absolute CLOCK_MONOTONIC time (no relative-sleep drift); at once if it passed.
+pub fn sleep_until(deadline_ns: u64) {
+    if monotonic_ns() >= deadline_ns {
+        return;
+    }
     let ts = libc::timespec { tv_sec: (deadline_ns / 1_000_000_000) as _, tv_nsec: (deadline_ns % 1_000_000_000) as _ };
     // SAFETY: valid timespec; EINTR just repeats the same absolute sleep.
     while unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) }
@@ -83,13 +86,26 @@ impl Pacer {
         self.start_ns + (k as f64 * self.period_ns).round() as u64
     }
 
+    /// Index of the next deadline to wait for.
+    pub fn next_index(&self) -> u64 {
+        self.next
+    }
+
+    /// The next deadline to wait for, CLOCK_MONOTONIC ns.
+    pub fn next_deadline(&self) -> u64 {
+        self.deadline(self.next)
+    }
+
     /// Sleep to the next deadline; if it has already passed, return at once and report how
     /// many further deadlines passed too.
     pub fn wait(&mut self) -> Tick {
-        let d = self.deadline(self.next);
-        if monotonic_ns() < d {
-            sleep_until(d);
-        }
+        sleep_until(self.next_deadline());
+        self.tick()
+    }
+
+    /// The wake-up at the next deadline, once it has passed (however the caller waited).
+    pub fn tick(&mut self) -> Tick {
+        let d = self.next_deadline();
         let now = monotonic_ns();
         let passed = ((now.saturating_sub(self.start_ns)) as f64 / self.period_ns).floor() as u64;
         let index = passed.max(self.next);
@@ -102,10 +118,25 @@ impl Pacer {
 // ---------------------------------------------------------------------------------------------
 // Interfaces of the loop
 
-/// The loop's view of the transport. Implementations must not block.
+/// Why a wait of the loop ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wake {
+    /// The deadline has passed.
+    Deadline,
+    /// A road or actuator message is waiting (the deadline may not have passed).
+    Input,
+}
+
+/// The loop's view of the transport. Nothing but [`PlantIo::wait`] may block.
 pub trait PlantIo {
-    fn publish_metrics(&mut self, m: &Metrics) -> Result<(), String>;
-    fn publish_state(&mut self, s: &State) -> Result<(), String>;
+    /// Wait until `deadline_ns` (CLOCK_MONOTONIC) has passed, or return [`Wake::Input`] before
+    /// it as soon as an input message is waiting. This default only sleeps.
+    fn wait(&mut self, deadline_ns: u64) -> Wake {
+        sleep_until(deadline_ns);
+        Wake::Deadline
+    }
+    fn publish_metrics(&mut self, m: Metrics) -> Result<(), String>;
+    fn publish_state(&mut self, s: State) -> Result<(), String>;
     fn publish_clock(&mut self, t: Time) -> Result<(), String>;
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), String>;
     fn take_road(&mut self) -> Option<RoadProfile>;
@@ -327,7 +358,9 @@ impl<I: PlantIo> PlantLoop<I> {
         }
     }
 
-    fn take_inputs(&mut self) {
+    /// Take every waiting road sample and actuator force; true if one was accepted.
+    fn take_inputs(&mut self) -> bool {
+        let mut accepted = false;
         while let Some(m) = self.io.take_road() {
             if self.settings.road.source != RoadSource::Topic {
                 self.counters.road_ignored_not_topic += 1;
@@ -348,7 +381,9 @@ impl<I: PlantIo> PlantLoop<I> {
                 AnyRoad::Profile(p) => p.push(t, m.front, m.has_rear.then_some(m.rear)),
                 _ => false,
             };
-            if !ok {
+            if ok {
+                accepted = true;
+            } else {
                 self.counters.road_rejected_out_of_order += 1;
             }
         }
@@ -359,6 +394,7 @@ impl<I: PlantIo> PlantLoop<I> {
             }
             self.actuator = [a.front, a.rear];
             self.actuator_time = Some(self.sim.time());
+            accepted = true;
         }
         let timeout = self.settings.actuator_timeout_s;
         let expired = match self.actuator_time {
@@ -366,6 +402,7 @@ impl<I: PlantIo> PlantLoop<I> {
             Some(t0) => timeout > 0.0 && self.sim.time() - t0 > timeout,
         };
         self.sim.set_actuator(if expired { [0.0; 2] } else { self.actuator });
+        accepted
     }
 
     /// One integration step, and the messages due at its time.
@@ -401,8 +438,8 @@ impl<I: PlantIo> PlantLoop<I> {
         let st = state_msg(s, kind, header);
         let stamp = st.header.stamp.clone();
         let mut errs = 0;
-        errs += self.io.publish_metrics(&m).is_err() as u64;
-        errs += self.io.publish_state(&st).is_err() as u64;
+        errs += self.io.publish_metrics(m).is_err() as u64;
+        errs += self.io.publish_state(st).is_err() as u64;
         if self.settings.sim_time {
             // As fast as possible, /clock goes out at most once per wall millisecond: its
             // consumers only follow time, and at 1000x real time every sample would triple the
@@ -415,6 +452,12 @@ impl<I: PlantIo> PlantLoop<I> {
             }
         }
         self.counters.publish_errors += errs;
+    }
+
+    /// Has the run reached `stop_after_s` (0: never)?
+    fn stop_time_reached(&self) -> bool {
+        let stop_after = self.settings.stop_after_s;
+        stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt()
     }
 
     fn segment(&self, now_ns: u64) -> Segment {
@@ -449,13 +492,24 @@ impl<I: PlantIo> PlantLoop<I> {
             if stop.load(Ordering::Relaxed) {
                 break;
             }
-            let stop_after = self.settings.stop_after_s;
-            if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+            if self.stop_time_reached() {
                 break;
             }
             let now = match &mut seg.pacer {
                 Some(p) => {
-                    let tick = p.wait();
+                    // An input accepted before the deadline runs the step due at that deadline at
+                    // once (never more than that one step ahead of the pace): a road sample or a
+                    // force reaches `state` without waiting for the tick. Its messages carry the
+                    // step's own time, at most one period ahead of the clock.
+                    let deadline = p.next_deadline();
+                    let due = seg.steps0 + p.next_index();
+                    while self.io.wait(deadline) == Wake::Input {
+                        if self.take_inputs() && self.sim.steps() + 1 == due && !self.stop_time_reached() {
+                            self.counters.early_steps += 1;
+                            self.step_once();
+                        }
+                    }
+                    let tick = p.tick();
                     hist.push(tick.lateness_ns);
                     diag_window.push(tick.lateness_ns, last_wake.map(|w| tick.now_ns - w));
                     last_wake = Some(tick.now_ns);
@@ -481,7 +535,7 @@ impl<I: PlantIo> PlantLoop<I> {
                         if !self.step_once() {
                             break;
                         }
-                        if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+                        if self.stop_time_reached() {
                             break;
                         }
                     }
@@ -503,7 +557,7 @@ impl<I: PlantIo> PlantLoop<I> {
                         if !self.step_once() {
                             break;
                         }
-                        if stop_after > 0.0 && self.sim.time() >= stop_after - 0.5 * self.sim.dt() {
+                        if self.stop_time_reached() {
                             break;
                         }
                     }
@@ -626,15 +680,30 @@ mod tests {
         clocks: Vec<Time>,
         road: Vec<RoadProfile>,
         actuator: Vec<ActuatorForce>,
+        /// (index of the wait call, road sample that arrives during it)
+        arrivals: Vec<(usize, RoadProfile)>,
+        /// (deadline, states published so far) at each wait call
+        waits: Vec<(u64, usize)>,
     }
 
     impl PlantIo for FakeIo {
-        fn publish_metrics(&mut self, m: &Metrics) -> Result<(), String> {
-            self.metrics.push(m.clone());
+        fn wait(&mut self, deadline_ns: u64) -> Wake {
+            let call = self.waits.len();
+            self.waits.push((deadline_ns, self.states.len()));
+            if let Some(i) = self.arrivals.iter().position(|(c, _)| *c == call) {
+                let (_, m) = self.arrivals.remove(i);
+                self.road.push(m);
+                return Wake::Input;
+            }
+            sleep_until(deadline_ns);
+            Wake::Deadline
+        }
+        fn publish_metrics(&mut self, m: Metrics) -> Result<(), String> {
+            self.metrics.push(m);
             Ok(())
         }
-        fn publish_state(&mut self, s: &State) -> Result<(), String> {
-            self.states.push(s.clone());
+        fn publish_state(&mut self, s: State) -> Result<(), String> {
+            self.states.push(s);
             Ok(())
         }
         fn publish_clock(&mut self, t: Time) -> Result<(), String> {
@@ -695,6 +764,37 @@ mod tests {
         assert_eq!(sum.road_rejected, 2);
         // Holds the newest accepted sample (0.01 m at 3 ms) at 10 ms.
         assert_eq!(lp.io.states.last().unwrap().front_road_z, 0.01);
+    }
+
+    #[test]
+    fn an_input_before_the_deadline_runs_that_step_at_once_and_only_that_one() {
+        // Paced sim time, 1 kHz, road from the topic, a state per step.
+        let mut s = fast(0.01);
+        s.real_time_factor = 1.0;
+        s.road.source = RoadSource::Topic;
+        s.publish_rate_hz = 1000.0;
+        let (log, _rx) = channel();
+        let mk = |t: f64, z: f64| RoadProfile { header: Header { stamp: crate::interface::stamp(t), frame_id: String::new() }, front: z, rear: 0.0, has_rear: false };
+        // Wait call k is for deadline k + 1 until an input comes: call 3 waits for the step to
+        // 4 ms with 3 steps done. A sample arrives in it, a second one in the next call.
+        let io = FakeIo { arrivals: vec![(3, mk(0.003, 0.02)), (4, mk(0.0035, 0.03))], ..Default::default() };
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, "t", log);
+        let (_tx, rx) = channel();
+        let sum = lp.run(&rx, &AtomicBool::new(false));
+        let w = &lp.io.waits;
+        assert_eq!(sum.steps, 10);
+        // The first sample ran the 4 ms step before its deadline ...
+        assert_eq!((w[3].1, w[4].1), (3, 4), "{w:?}");
+        assert_eq!(w[3].0, w[4].0);
+        // ... the second one, in the same period, waits for the 5 ms step (one step ahead at most).
+        assert_eq!((w[5].0, w[5].1), (w[3].0, 4), "{w:?}");
+        assert!(w[6].0 > w[5].0 && w[6].1 == 4, "{w:?}");
+        assert_eq!(lp.counters.early_steps, 1);
+        let st = &lp.io.states;
+        assert_eq!(crate::interface::seconds(&st[3].header.stamp), 0.004);
+        assert_eq!(st[3].front_road_z, 0.02);
+        assert_eq!(st[4].front_road_z, 0.03);
+        assert_eq!(st.len(), 10);
     }
 
     #[test]

@@ -3,12 +3,13 @@
 //! [`ChannelSink`] does a `try_send` into a bounded channel and counts what it had to drop.
 
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
+use std::sync::Arc;
 
 /// One message as it went over the wire.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tapped {
-    /// Fully resolved topic name, e.g. `/half_car/metrics`.
-    pub topic: String,
+    /// Fully resolved topic name, e.g. `/half_car/metrics` (shared: no allocation per message).
+    pub topic: Arc<str>,
     /// ROS type name, e.g. `half_car_msgs/msg/Metrics`.
     pub type_name: &'static str,
     /// When the node sent or received it, ns since the Unix epoch (wall clock).
@@ -21,11 +22,11 @@ pub struct Tapped {
 
 impl Tapped {
     /// `msg` as sent now on `topic`; its publish time is `stamp` (or now, without one).
-    pub fn encode<T: serde::Serialize>(topic: &str, type_name: &'static str, stamp: Option<&crate::interface::Time>, msg: &T) -> Option<Tapped> {
+    pub fn encode<T: serde::Serialize>(topic: &Arc<str>, type_name: &'static str, stamp: Option<&crate::interface::Time>, msg: &T) -> Option<Tapped> {
         let log_time_ns = super::plant_loop::wall_ns();
         let publish_time_ns = stamp.map_or(log_time_ns, |t| t.sec.max(0) as u64 * 1_000_000_000 + t.nanosec as u64);
         let cdr = crate::interface::cdr::encode(msg).ok()?;
-        Some(Tapped { topic: topic.to_string(), type_name, log_time_ns, publish_time_ns, cdr })
+        Some(Tapped { topic: Arc::clone(topic), type_name, log_time_ns, publish_time_ns, cdr })
     }
 }
 
@@ -77,7 +78,7 @@ mod tests {
     fn tapped_carries_the_cdr_and_the_stamp() {
         use crate::interface::{cdr, stamp, ActuatorForce, Header};
         let m = ActuatorForce { header: Header { stamp: stamp(12.5), frame_id: "base_link".into() }, front: 1.0, rear: -2.0 };
-        let t = Tapped::encode("/half_car/actuator_force", "half_car_msgs/msg/ActuatorForce", Some(&m.header.stamp), &m).unwrap();
+        let t = Tapped::encode(&"/half_car/actuator_force".into(), "half_car_msgs/msg/ActuatorForce", Some(&m.header.stamp), &m).unwrap();
         assert_eq!(t.publish_time_ns, 12_500_000_000);
         assert!(t.log_time_ns > 1_600_000_000_000_000_000, "wall clock in ns");
         assert_eq!(cdr::decode::<ActuatorForce>(&t.cdr).unwrap(), m);
