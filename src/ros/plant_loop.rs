@@ -437,9 +437,11 @@ impl<I: PlantIo> PlantLoop<I> {
         let m = metrics_msg(s, kind, header.clone(), &self.window.rms(), window_s);
         let st = state_msg(s, kind, header);
         let stamp = st.header.stamp.clone();
+        // State first: it is what a controller closing the loop waits for (RustDDS sends the
+        // writes in order from its event thread).
         let mut errs = 0;
-        errs += self.io.publish_metrics(m).is_err() as u64;
         errs += self.io.publish_state(st).is_err() as u64;
+        errs += self.io.publish_metrics(m).is_err() as u64;
         if self.settings.sim_time {
             // As fast as possible, /clock goes out at most once per wall millisecond: its
             // consumers only follow time, and at 1000x real time every sample would triple the

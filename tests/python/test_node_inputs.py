@@ -24,9 +24,10 @@ def test_road_on_topic_drives_the_plant(ros, start_node, collect):
         assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
         # A 5 cm step under both wheels (rear given). Static truth: the whole car rises 5 cm
         # (all springs back at their static length).
-        end = time.monotonic() + 4.0
+        end, sent = time.monotonic() + 4.0, 0
         while time.monotonic() < end:
             pub.publish(RoadProfile(header=_hdr(ros), front=0.05, rear=0.05, has_rear=True))
+            sent += 1
             spin_for(ros, 0.02)
         last = s.msgs[-1]
         assert last.front_road_z == 0.05 and last.rear_road_z == 0.05
@@ -45,6 +46,10 @@ def test_road_on_topic_drives_the_plant(ros, start_node, collect):
 
         assert spin_for(ros, 5.0, counted), [(v.key, v.value) for v in d.msgs[-1].status[0].values]
         assert s.msgs[-1].front_road_z == 0.05
+        # Samples are taken when they arrive: one that comes while the loop waits for a deadline
+        # runs that step at once. The loop waits most of each 1 ms period, so most samples do.
+        kv = {v.key: v.value for v in d.msgs[-1].status[0].values}
+        assert int(kv["early_steps_on_input"]) >= sent // 2, (kv["early_steps_on_input"], sent)
     finally:
         ros.destroy_publisher(pub)
 
