@@ -5,7 +5,8 @@ Prints, all measured in the same run:
      (bench_sleep_floor) running at the same time: lateness p50/p99, >1 ms fraction,
      overruns, drift, CPU % of one core (rusage of the node process);
   2. latency: road sample published -> first state carrying it (publish_rate_hz = rate_hz),
-     against the round trip of an rclpy echo node (separate process), p50/p99;
+     against the round trip of an rclpy echo node (separate process), and of an echo on
+     ros2-client (bench_dds_echo: the transport's floor), p50/p99;
   3. sim time with real_time_factor 0: simulated seconds per wall second;
   4. time from SIGTERM until the node is gone from the graph.
 """
@@ -113,54 +114,63 @@ def main():
           f"{nd['wall_time_s']:.3f} s wall; node CPU {nd['cpu_percent_of_core']:.2f} % of a core; "
           f"metrics received {len(got)}", flush=True)
 
-    # 2. Latency: road -> state vs an rclpy echo round trip.
+    # 2. Latency: road -> state vs an rclpy echo round trip (the bar), and vs an echo written on
+    # ros2-client like the node (the transport's own floor). The three are sent in turn, in a
+    # rotating order, so none always goes first.
     print(f"== 2. latency over {lat_secs:.0f} s: road sample -> state (publish_rate_hz = rate_hz = 1000) "
-          "vs rclpy echo round trip", flush=True)
+          "vs rclpy echo round trip vs ros2-client echo round trip", flush=True)
     echo = subprocess.Popen([sys.executable, __file__, "echo"])
+    rs_echo = subprocess.Popen([str(BIN / "bench_dds_echo")], stderr=subprocess.DEVNULL)
     node = run_node(["-p", "road.source:=topic", "-p", "publish_rate_hz:=1000.0"], tmp / "bench_latency.log")
-    road_pub = probe.create_publisher(RoadProfile, "/half_car/road", q)
-    echo_pub = probe.create_publisher(RoadProfile, "/bench/echo_in", q)
-    sent_road, sent_echo, lat, rtt = {}, {}, [], []
+    paths = {
+        "road -> state": (probe.create_publisher(RoadProfile, "/half_car/road", q), State, "/half_car/state", "front_road_z"),
+        "rclpy echo RTT": (probe.create_publisher(RoadProfile, "/bench/echo_in", q), RoadProfile, "/bench/echo_out", "front"),
+        "ros2-client echo RTT": (probe.create_publisher(RoadProfile, "/bench/rs_echo_in", q), RoadProfile, "/bench/rs_echo_out", "front"),
+    }
+    sent = {k: {} for k in paths}
+    got = {k: [] for k in paths}
 
-    def on_state(s):
-        t = sent_road.pop(s.front_road_z, None)
-        if t is not None:
-            lat.append(time.monotonic() - t)
+    def receiver(key, field):
+        def cb(m):
+            t = sent[key].pop(getattr(m, field), None)
+            if t is not None:
+                got[key].append(time.monotonic() - t)
+        return cb
 
-    def on_echo(m):
-        t = sent_echo.pop(m.front, None)
-        if t is not None:
-            rtt.append(time.monotonic() - t)
-
-    subs = [probe.create_subscription(State, "/half_car/state", on_state, q),
-            probe.create_subscription(RoadProfile, "/bench/echo_out", on_echo, q)]
-    ok = spin(20.0, lambda: road_pub.get_subscription_count() > 0 and echo_pub.get_subscription_count() > 0
-              and probe.count_publishers("/half_car/state") > 0 and probe.count_publishers("/bench/echo_out") > 0)
-    assert ok, "latency set-up: node or echo not matched"
+    subs = [probe.create_subscription(ty, topic, receiver(k, field), q) for k, (_, ty, topic, field) in paths.items()]
+    ok = spin(20.0, lambda: all(p.get_subscription_count() > 0 for p, *_ in paths.values())
+              and all(probe.count_publishers(topic) > 0 for _, _, topic, _ in paths.values()))
+    assert ok, "latency set-up: node or echoes not matched"
     spin(1.0)
     k = 0
+    keys = list(paths)
     end = time.monotonic() + lat_secs
     while time.monotonic() < end:
         k += 1
         v = 1e-6 * k  # unique value identifies the sample
         h = Header(stamp=probe.get_clock().now().to_msg(), frame_id="road")
-        sent_road[v] = time.monotonic()
-        road_pub.publish(RoadProfile(header=h, front=v, rear=v, has_rear=True))
-        sent_echo[v] = time.monotonic()
-        echo_pub.publish(RoadProfile(header=h, front=v, rear=v, has_rear=True))
+        for i in range(len(keys)):
+            key = keys[(k + i) % len(keys)]
+            sent[key][v] = time.monotonic()
+            paths[key][0].publish(RoadProfile(header=h, front=v, rear=v, has_rear=True))
         spin(0.01)
     spin(0.5)
     for s in subs:
         probe.destroy_subscription(s)
     node.send_signal(signal.SIGTERM)
     node.wait()
-    echo.kill()
-    echo.wait()
-    out["latency"] = {"road_to_state": {"n": len(lat), "sent": k, "p50_s": pct(lat, 0.5), "p99_s": pct(lat, 0.99), "max_s": max(lat, default=float("nan"))},
-                      "rclpy_echo_rtt": {"n": len(rtt), "sent": k, "p50_s": pct(rtt, 0.5), "p99_s": pct(rtt, 0.99), "max_s": max(rtt, default=float("nan"))}}
-    for name, xs in (("road -> state", lat), ("rclpy echo RTT", rtt)):
-        print(f"{name:16} n={len(xs):5d}/{k}  p50 {fmt(pct(xs, 0.5))}  p99 {fmt(pct(xs, 0.99))}  max {fmt(max(xs, default=float('nan')))}")
-    print(f"p99 ratio (road->state)/(echo RTT): {pct(lat, 0.99) / pct(rtt, 0.99):.2f}", flush=True)
+    for p in (echo, rs_echo):
+        p.kill()
+        p.wait()
+    out["latency"] = {key: {"n": len(xs), "sent": k, "p50_s": pct(xs, 0.5), "p99_s": pct(xs, 0.99), "max_s": max(xs, default=float("nan"))}
+                      for key, xs in got.items()}
+    for name, xs in got.items():
+        print(f"{name:22} n={len(xs):5d}/{k}  p50 {fmt(pct(xs, 0.5))}  p99 {fmt(pct(xs, 0.99))}  max {fmt(max(xs, default=float('nan')))}")
+    lat, rtt, rs = got["road -> state"], got["rclpy echo RTT"], got["ros2-client echo RTT"]
+    print(f"p99 ratio (road->state)/(rclpy echo RTT): {pct(lat, 0.99) / pct(rtt, 0.99):.2f}; "
+          f"p50 ratio {pct(lat, 0.5) / pct(rtt, 0.5):.2f}; "
+          f"node over the ros2-client echo: p50 {1e3 * (pct(lat, 0.5) - pct(rs, 0.5)):+.3f} ms, "
+          f"p99 {1e3 * (pct(lat, 0.99) - pct(rs, 0.99)):+.3f} ms", flush=True)
 
     # 3. Sim time as fast as possible.
     print("== 3. sim time, real_time_factor 0, 600 simulated s", flush=True)

@@ -10,7 +10,7 @@ script_args=("$@")
 
 build() {
   # A no-op when up to date; on a fresh clone this builds the node (a few minutes).
-  cargo build --release --quiet --bin half_car_node --bin skyhook_controller --bin bench_sleep_floor >&2
+  cargo build --release --quiet --bin half_car_node --bin skyhook_controller --bin bench_sleep_floor --bin bench_dds_echo >&2
 }
 
 # in_net 'shell commands' : run them with the chosen network (all in one namespace).

@@ -33,6 +33,15 @@ pub fn wall_ns() -> u64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
 }
 
+/// CLOCK_REALTIME minus CLOCK_MONOTONIC now, ns, or `None` if the reads were more than 20 us
+/// apart (preempted between them: the figure would be off by that much).
+pub fn realtime_offset_ns() -> Option<i64> {
+    let before = monotonic_ns();
+    let wall = wall_ns();
+    let after = monotonic_ns();
+    (after - before < 20_000).then(|| wall as i64 - (before + (after - before) / 2) as i64)
+}
+
 /// Sleep until an absolute CLOCK_MONOTONIC time (no relative-sleep drift); at once if it passed.
 pub fn sleep_until(deadline_ns: u64) {
     if monotonic_ns() >= deadline_ns {
@@ -254,8 +263,11 @@ pub struct PlantLoop<I: PlantIo> {
     sim: Simulation<AnyRoad>,
     io: I,
     window: WindowRms,
-    /// Stamps are `time_base_ns + sim time` (wall mode: the Unix time the loop started).
+    /// Stamps are `time_base_ns + sim time`: 0 in sim time; in wall-clock mode the Unix time of
+    /// sim time 0 as the system clock has it now (re-read every tick, see `follow_system_clock`).
     time_base_ns: u64,
+    /// CLOCK_REALTIME - CLOCK_MONOTONIC (tests replace it to step the system clock).
+    system_clock: fn() -> Option<i64>,
     frame_id: String,
     name: String,
     /// Index `floor(t publish_rate_hz)` of the last publication: one message per index change.
@@ -292,6 +304,7 @@ impl<I: PlantIo> PlantLoop<I> {
             io,
             window,
             time_base_ns: 0,
+            system_clock: realtime_offset_ns,
             frame_id: "base_link".into(),
             name: name.to_string(),
             last_publish_index,
@@ -456,6 +469,18 @@ impl<I: PlantIo> PlantLoop<I> {
         self.counters.publish_errors += errs;
     }
 
+    /// Wall-clock mode: stamps are ROS time, i.e. the system clock, while the loop is paced on
+    /// CLOCK_MONOTONIC. The two part when the system clock is slewed or stepped (NTP, a VM's
+    /// clock sync: steps of 0.1-10 ms seen here), so the mapping sim time -> Unix time is re-read
+    /// every tick. Otherwise stamps drift from other nodes' `now()`, and road samples stamped by
+    /// them would be applied off their time by as much.
+    fn follow_system_clock(&mut self, seg: &Segment) {
+        if let Some(offset) = (self.system_clock)() {
+            let mono_at_sim_zero = seg.wall0_ns as i64 - (seg.sim_t0 * 1e9).round() as i64;
+            self.time_base_ns = (mono_at_sim_zero + offset).max(0) as u64;
+        }
+    }
+
     /// Has the run reached `stop_after_s` (0: never)?
     fn stop_time_reached(&self) -> bool {
         let stop_after = self.settings.stop_after_s;
@@ -473,13 +498,14 @@ impl<I: PlantIo> PlantLoop<I> {
     pub fn run(&mut self, retunes: &Receiver<Retune>, stop: &AtomicBool) -> Summary {
         tight_timer_slack();
         let start_ns = monotonic_ns();
+        let mut seg = self.segment(start_ns);
         if !self.settings.sim_time {
-            self.time_base_ns = wall_ns();
+            self.time_base_ns = (wall_ns() as f64 - self.sim.time() * 1e9) as u64;
+            self.follow_system_clock(&seg);
         }
         self.clock.ros_ns.store(self.time_base_ns, Ordering::Relaxed);
         let declared = super::params::event(&self.name, self.stamp(self.sim.time()), super::params::all(&self.settings), Vec::new());
         self.io.record_parameter_event(&declared);
-        let mut seg = self.segment(start_ns);
         let mut hist = Histogram::default();
         let mut diag_window = Window::default();
         let mut last_wake: Option<u64> = None;
@@ -531,6 +557,9 @@ impl<I: PlantIo> PlantLoop<I> {
                     } else {
                         tick.index
                     };
+                    if !self.settings.sim_time {
+                        self.follow_system_clock(&seg);
+                    }
                     self.take_inputs();
                     let target = seg.steps0 + index;
                     while self.sim.steps() < target {
@@ -797,6 +826,50 @@ mod tests {
         assert_eq!(st[3].front_road_z, 0.02);
         assert_eq!(st[4].front_road_z, 0.03);
         assert_eq!(st.len(), 10);
+    }
+
+    #[test]
+    fn wall_clock_stamps_follow_a_step_of_the_system_clock() {
+        use std::sync::atomic::AtomicU64;
+        static READS: AtomicU64 = AtomicU64::new(0);
+        // The system clock steps 50 ms ahead after 100 reads (about 0.1 s into the run).
+        fn stepping_clock() -> Option<i64> {
+            let jump = if READS.fetch_add(1, Ordering::Relaxed) >= 100 { 50_000_000 } else { 0 };
+            realtime_offset_ns().map(|o| o + jump)
+        }
+        let mut s = fast(0.3);
+        s.sim_time = false;
+        s.publish_rate_hz = 1000.0;
+        s.road.source = RoadSource::Topic;
+        let (log, _rx) = channel();
+        let start_wall = wall_ns();
+        let at = |ns: u64| Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 };
+        let sample = |ns: u64, z: f64| RoadProfile { header: Header { stamp: at(ns), frame_id: String::new() }, front: z, rear: 0.0, has_rear: false };
+        // Road samples from a sender on the same system clock: 0.01 m stamped 0.05 s into the
+        // run, before the step; 0.04 m stamped 0.2 s into it on the stepped clock, arriving then.
+        let io = FakeIo {
+            arrivals: vec![(50, sample(start_wall + 50_000_000, 0.01)), (200, sample(start_wall + 250_000_000, 0.04))],
+            ..Default::default()
+        };
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, "t", log);
+        lp.system_clock = stepping_clock;
+        let (_tx, rx) = channel();
+        lp.run(&rx, &AtomicBool::new(false));
+        let ns = |st: &State| st.header.stamp.sec as i64 * 1_000_000_000 + st.header.stamp.nanosec as i64;
+        let st = &lp.io.states;
+        assert_eq!(st.len(), 300);
+        // First stamp: the system clock at the start, plus the first step.
+        assert!((ns(&st[0]) - start_wall as i64 - 1_000_000).abs() < 5_000_000, "{}", ns(&st[0]) - start_wall as i64);
+        // Steps 1 ms apart but one, which carries the 50 ms step of the clock.
+        let d: Vec<i64> = st.windows(2).map(|w| ns(&w[1]) - ns(&w[0])).collect();
+        let jumps: Vec<&i64> = d.iter().filter(|x| (**x - 1_000_000).abs() > 100_000).collect();
+        assert_eq!(jumps.len(), 1, "{jumps:?}");
+        assert!((jumps[0] - 51_000_000).abs() < 100_000, "{jumps:?}");
+        // The second sample applies from about when it arrived. On a time base fixed at the start
+        // it would lie 50 ms in the plant's future: ~50 states interpolated towards it.
+        let between = st.iter().filter(|x| x.front_road_z > 0.01 && x.front_road_z < 0.04).count();
+        assert!(between <= 5, "{between} states between the samples");
+        assert_eq!(st.last().unwrap().front_road_z, 0.04);
     }
 
     #[test]
