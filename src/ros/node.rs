@@ -104,9 +104,54 @@ pub struct DdsIo {
     /// Wakes the loop when `road` or `actuator_force` has a message; `None` if it could not
     /// be set up (then inputs are taken at the next tick).
     waiter: Option<InputWaiter>,
+    listeners: Listeners,
+}
+
+/// Which of the loop's publishers have a matched subscription. A write that nobody can receive
+/// is skipped (the ROS idiom `if (pub->get_subscription_count() > 0) pub->publish(...)`): with
+/// volatile durability a reader that matches later would not get it anyway, and the recorder
+/// sink still gets every message. Re-read every 20 ms from ros2-client's discovery data; until
+/// the node is attached every write goes out.
+struct Listeners {
+    node: Option<Arc<Node>>,
+    next_check_ns: u64,
+    metrics: bool,
+    state: bool,
+    clock: bool,
+    diagnostics: bool,
+}
+
+impl Listeners {
+    const RECHECK_NS: u64 = 20_000_000;
+
+    fn everyone() -> Listeners {
+        Listeners { node: None, next_check_ns: 0, metrics: true, state: true, clock: true, diagnostics: true }
+    }
 }
 
 impl DdsIo {
+    /// Skip writes to topics nobody subscribes, as `node`'s discovery sees them.
+    pub fn attach(&mut self, node: Arc<Node>) {
+        self.listeners.node = Some(node);
+        self.listeners.next_check_ns = 0;
+    }
+
+    fn refresh_listeners(&mut self) {
+        let now = plant_loop::monotonic_ns();
+        let l = &mut self.listeners;
+        let Some(node) = &l.node else {
+            return;
+        };
+        if now < l.next_check_ns {
+            return;
+        }
+        l.next_check_ns = now + Listeners::RECHECK_NS;
+        l.metrics = self.metrics.get_subscription_count(node) > 0;
+        l.state = self.state.get_subscription_count(node) > 0;
+        l.clock = self.clock.get_subscription_count(node) > 0;
+        l.diagnostics = self.diagnostics.get_subscription_count(node) > 0;
+    }
+
     /// Let the loop's wait end on the arrival of a road sample or an actuator force.
     fn wake_on_inputs(&mut self) -> std::io::Result<()> {
         let mut w = InputWaiter::new()?;
@@ -125,7 +170,11 @@ impl DdsIo {
     }
 }
 
-fn write<T: serde::Serialize>(p: &Publisher<T>, m: T) -> Result<(), String> {
+/// Write `m` if someone listens (see [`Listeners`]).
+fn write<T: serde::Serialize>(p: &Publisher<T>, listened: bool, m: T) -> Result<(), String> {
+    if !listened {
+        return Ok(());
+    }
     p.publish(m).map_err(|e| format!("{e}"))
 }
 
@@ -141,20 +190,23 @@ impl PlantIo for DdsIo {
     }
     fn publish_metrics(&mut self, m: Metrics) -> Result<(), String> {
         self.tap(|n| &n.metrics, "half_car_msgs/msg/Metrics", Some(&m.header.stamp), &m);
-        write(&self.metrics, m)
+        write(&self.metrics, self.listeners.metrics, m)
     }
     fn publish_state(&mut self, s: State) -> Result<(), String> {
+        // Every publication starts with the state: the place to re-read who listens.
+        self.refresh_listeners();
         self.tap(|n| &n.state, "half_car_msgs/msg/State", Some(&s.header.stamp), &s);
-        write(&self.state, s)
+        write(&self.state, self.listeners.state, s)
     }
     fn publish_clock(&mut self, t: Time) -> Result<(), String> {
         let c = Clock { clock: t };
         self.tap(|n| &n.clock, "rosgraph_msgs/msg/Clock", Some(&c.clock), &c);
-        write(&self.clock, c)
+        write(&self.clock, self.listeners.clock, c)
     }
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), String> {
+        self.refresh_listeners();
         self.tap(|n| &n.diagnostics, "diagnostic_msgs/msg/DiagnosticArray", Some(&d.header.stamp), d);
-        write(&self.diagnostics, d.clone())
+        write(&self.diagnostics, self.listeners.diagnostics, d.clone())
     }
     fn take_road(&mut self) -> Option<RoadProfile> {
         let (m, _) = self.road.take().ok().flatten()?;
@@ -389,6 +441,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         names: names.clone(),
         sink,
         waiter: None,
+        listeners: Listeners::everyone(),
     };
     let wake_error = io.wake_on_inputs().err();
 
@@ -413,6 +466,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
     params.announce(params::all(&settings), Vec::new());
 
     let spin_thread = spawn_spinner(&mut node)?;
+    // Shared from here on: the loop asks it who subscribes; it comes back whole at the end.
+    let node = Arc::new(node);
+    plant.io_mut().attach(Arc::clone(&node));
     let param_stop = Arc::new(AtomicBool::new(false));
     let param_thread = {
         let s = Arc::clone(&param_stop);
@@ -471,6 +527,8 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         emit(super::record::finish(r));
     }
     drop(rosout);
+    // The loop thread has ended, and its copy with it.
+    let node = Arc::try_unwrap(node).map_err(|_| anyhow!("the node is still shared at exit"))?;
     leave_graph(context, node, spin_thread);
     Ok(summary)
 }

@@ -324,6 +324,11 @@ impl<I: PlantIo> PlantLoop<I> {
         Arc::clone(&self.clock)
     }
 
+    /// The transport (to finish setting it up before the loop runs).
+    pub fn io_mut(&mut self) -> &mut I {
+        &mut self.io
+    }
+
     pub fn simulation(&self) -> &Simulation<AnyRoad> {
         &self.sim
     }
