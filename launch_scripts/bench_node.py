@@ -87,17 +87,23 @@ def main():
     node = run_node(["-p", f"stop_after_s:={secs}"], tmp / "bench_timing.log")
     got = []
     sub = probe.create_subscription(Metrics, "/half_car/metrics", lambda m: got.append(1), q)
-    cpu = None
-    while cpu is None or floor.poll() is None:
+    cpu, floor_cpu = None, None
+    while cpu is None or floor_cpu is None:
         spin(0.5)
+        # Reap both ourselves to get their rusage (CPU time of all threads).
         if cpu is None:
-            # Reap the node ourselves to get its rusage (CPU time of all its threads).
             pid, status, ru = os.wait4(node.pid, os.WNOHANG)
             if pid:
                 cpu = ru.ru_utime + ru.ru_stime
                 node.returncode = os.waitstatus_to_exitcode(status)
+        if floor_cpu is None:
+            pid, status, ru = os.wait4(floor.pid, os.WNOHANG)
+            if pid:
+                floor_cpu = ru.ru_utime + ru.ru_stime
+                floor.returncode = os.waitstatus_to_exitcode(status)
     probe.destroy_subscription(sub)
     fl = json.loads(floor.stdout.read())
+    fl["cpu_percent_of_core"] = 100.0 * floor_cpu / secs
     nd = summary_of((tmp / "bench_timing.log").read_text())
     nd["cpu_percent_of_core"] = 100.0 * cpu / nd["wall_time_s"]
     nd["metrics_received_by_probe"] = len(got)
@@ -111,7 +117,8 @@ def main():
     print(f"{'drift (sim - wall)':24}{fmt(nd['drift_s'])}{fmt(fl['drift_s'])}")
     print(f"ratio node/floor: p50 {nd['lateness_p50_s'] / max(fl['lateness_p50_s'], 1e-9):.2f}, "
           f"p99 {nd['lateness_p99_s'] / max(fl['lateness_p99_s'], 1e-9):.2f}; steps {nd['steps']} in "
-          f"{nd['wall_time_s']:.3f} s wall; node CPU {nd['cpu_percent_of_core']:.2f} % of a core; "
+          f"{nd['wall_time_s']:.3f} s wall; node CPU {nd['cpu_percent_of_core']:.2f} % of a core "
+          f"(the bare 1 kHz floor loop alone {fl['cpu_percent_of_core']:.2f} %); "
           f"metrics received {len(got)}", flush=True)
 
     # 2. Latency: road -> state vs an rclpy echo round trip (the bar), and vs an echo written on

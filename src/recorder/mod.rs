@@ -508,8 +508,10 @@ fn io_error(path: &Path, e: mcap::McapError) -> String {
     format!("cannot write recording {}: {e}", path.display())
 }
 
-/// How often the writer thread looks at the queue when it is empty.
-const POLL: Duration = Duration::from_millis(5);
+/// How often the writer thread looks at the queue when it is empty. Each look is a wake-up
+/// (the producer never wakes it: it only queues); 20 ms is 200 messages at the node's 1 kHz
+/// publishing and 4000 as fast as possible, far below the queue bound.
+const POLL: Duration = Duration::from_millis(20);
 
 /// The writer thread. Returns the message count per topic.
 fn writer_thread(

@@ -59,6 +59,8 @@ pub struct InputWaiter {
     events: Events,
     timer: DeadlineTimer,
     inputs: usize,
+    /// A wait fell back to a plain sleep (timer or epoll failed): inputs were not watched.
+    blind: bool,
 }
 
 impl InputWaiter {
@@ -66,7 +68,7 @@ impl InputWaiter {
         let poll = Poll::new()?;
         let timer = DeadlineTimer::new()?;
         poll.registry().register(&mut SourceFd(&timer.fd.as_raw_fd()), DEADLINE, Interest::READABLE)?;
-        Ok(InputWaiter { poll, events: Events::with_capacity(8), timer, inputs: 0 })
+        Ok(InputWaiter { poll, events: Events::with_capacity(8), timer, inputs: 0, blind: false })
     }
 
     /// Wake on this source too (a subscription).
@@ -84,16 +86,12 @@ impl InputWaiter {
                 return Wake::Deadline;
             }
             if self.timer.arm(deadline_ns).is_err() {
-                sleep_until(deadline_ns);
-                return Wake::Deadline;
+                return self.sleep_blind(deadline_ns);
             }
             match self.poll.poll(&mut self.events, None) {
                 Ok(()) => {}
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-                Err(_) => {
-                    sleep_until(deadline_ns);
-                    return Wake::Deadline;
-                }
+                Err(_) => return self.sleep_blind(deadline_ns),
             }
             let mut input = false;
             for ev in self.events.iter() {
@@ -107,6 +105,20 @@ impl InputWaiter {
                 return Wake::Input;
             }
         }
+    }
+}
+
+impl InputWaiter {
+    fn sleep_blind(&mut self, deadline_ns: u64) -> Wake {
+        self.blind = true;
+        sleep_until(deadline_ns);
+        Wake::Deadline
+    }
+
+    /// Has a wait ever slept without watching the inputs? Then the caller must look at them
+    /// every tick, as if there were no waiter.
+    pub fn is_blind(&self) -> bool {
+        self.blind
     }
 }
 

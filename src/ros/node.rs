@@ -104,6 +104,8 @@ pub struct DdsIo {
     /// Wakes the loop when `road` or `actuator_force` has a message; `None` if it could not
     /// be set up (then inputs are taken at the next tick).
     waiter: Option<InputWaiter>,
+    /// The waiter saw an input since the loop last looked.
+    input_signalled: bool,
     listeners: Listeners,
 }
 
@@ -181,7 +183,11 @@ fn write<T: serde::Serialize>(p: &Publisher<T>, listened: bool, m: T) -> Result<
 impl PlantIo for DdsIo {
     fn wait(&mut self, deadline_ns: u64) -> Wake {
         match &mut self.waiter {
-            Some(w) => w.wait(deadline_ns),
+            Some(w) => {
+                let wake = w.wait(deadline_ns);
+                self.input_signalled |= wake == Wake::Input;
+                wake
+            }
             None => {
                 plant_loop::sleep_until(deadline_ns);
                 Wake::Deadline
@@ -207,6 +213,10 @@ impl PlantIo for DdsIo {
         self.refresh_listeners();
         self.tap(|n| &n.diagnostics, "diagnostic_msgs/msg/DiagnosticArray", Some(&d.header.stamp), d);
         write(&self.diagnostics, self.listeners.diagnostics, d.clone())
+    }
+    fn inputs_waiting(&mut self) -> bool {
+        // Without a (working) waiter always look.
+        self.waiter.as_ref().is_none_or(|w| w.is_blind()) || std::mem::take(&mut self.input_signalled)
     }
     fn take_road(&mut self) -> Option<RoadProfile> {
         let (m, _) = self.road.take().ok().flatten()?;
@@ -441,6 +451,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<Summary> {
         names: names.clone(),
         sink,
         waiter: None,
+        input_signalled: false,
         listeners: Listeners::everyone(),
     };
     let wake_error = io.wake_on_inputs().err();

@@ -148,6 +148,12 @@ pub trait PlantIo {
     fn publish_state(&mut self, s: State) -> Result<(), String>;
     fn publish_clock(&mut self, t: Time) -> Result<(), String>;
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), String>;
+    /// May an input be waiting? False only when the transport's [`PlantIo::wait`] knows none
+    /// arrived since the last call (it saves the reader look-ups of a tick without input); the
+    /// loop asks only after waits. Default: always look.
+    fn inputs_waiting(&mut self) -> bool {
+        true
+    }
     fn take_road(&mut self) -> Option<RoadProfile>;
     fn take_actuator(&mut self) -> Option<ActuatorForce>;
     /// Messages a recorder sink had to drop so far.
@@ -376,10 +382,11 @@ impl<I: PlantIo> PlantLoop<I> {
         }
     }
 
-    /// Take every waiting road sample and actuator force; true if one was accepted.
-    fn take_inputs(&mut self) -> bool {
+    /// Take every waiting road sample and actuator force (if `look`: the transport may know
+    /// there are none); true if one was accepted. Applies the actuator timeout either way.
+    fn take_inputs(&mut self, look: bool) -> bool {
         let mut accepted = false;
-        while let Some(m) = self.io.take_road() {
+        while let Some(m) = if look { self.io.take_road() } else { None } {
             if self.settings.road.source != RoadSource::Topic {
                 self.counters.road_ignored_not_topic += 1;
                 continue;
@@ -405,7 +412,7 @@ impl<I: PlantIo> PlantLoop<I> {
                 self.counters.road_rejected_out_of_order += 1;
             }
         }
-        while let Some(a) = self.io.take_actuator() {
+        while let Some(a) = if look { self.io.take_actuator() } else { None } {
             if !(a.front.is_finite() && a.rear.is_finite()) {
                 self.counters.actuator_rejected_nonfinite += 1;
                 continue;
@@ -537,7 +544,8 @@ impl<I: PlantIo> PlantLoop<I> {
                     let deadline = p.next_deadline();
                     let due = seg.steps0 + p.next_index();
                     while self.io.wait(deadline) == Wake::Input {
-                        if self.take_inputs() && self.sim.steps() + 1 == due && !self.stop_time_reached() {
+                        let look = self.io.inputs_waiting();
+                        if self.take_inputs(look) && self.sim.steps() + 1 == due && !self.stop_time_reached() {
                             self.counters.early_steps += 1;
                             self.step_once();
                         }
@@ -565,7 +573,8 @@ impl<I: PlantIo> PlantLoop<I> {
                     if !self.settings.sim_time {
                         self.follow_system_clock(&seg);
                     }
-                    self.take_inputs();
+                    let look = self.io.inputs_waiting();
+                    self.take_inputs(look);
                     let target = seg.steps0 + index;
                     while self.sim.steps() < target {
                         if !self.step_once() {
@@ -588,7 +597,7 @@ impl<I: PlantIo> PlantLoop<I> {
                             seg = self.segment(monotonic_ns());
                         }
                     }
-                    self.take_inputs();
+                    self.take_inputs(true);
                     for _ in 0..64 {
                         if !self.step_once() {
                             break;
