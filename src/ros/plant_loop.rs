@@ -482,10 +482,10 @@ impl<I: PlantIo> PlantLoop<I> {
     }
 
     /// Wall-clock mode: stamps are ROS time, i.e. the system clock, while the loop is paced on
-    /// CLOCK_MONOTONIC. The two part when the system clock is slewed or stepped (NTP, a VM's
-    /// clock sync: steps of 0.1-10 ms seen here), so the mapping sim time -> Unix time is re-read
-    /// every tick. Otherwise stamps drift from other nodes' `now()`, and road samples stamped by
-    /// them would be applied off their time by as much.
+    /// CLOCK_MONOTONIC. The two part when the system clock is slewed (NTP: up to 0.5 ms/s) or
+    /// stepped, so the mapping sim time -> Unix time is re-read every tick. Otherwise stamps
+    /// drift from other nodes' `now()`, and road samples stamped by them would be applied off
+    /// their time by as much.
     fn follow_system_clock(&mut self, seg: &Segment) {
         if let Some(offset) = (self.system_clock)() {
             let mono_at_sim_zero = seg.wall0_ns as i64 - (seg.sim_t0 * 1e9).round() as i64;
