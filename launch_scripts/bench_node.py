@@ -137,14 +137,33 @@ def main():
     sent = {k: {} for k in paths}
     got = {k: [] for k in paths}
 
-    def receiver(key, field):
-        def cb(m):
-            t = sent[key].pop(getattr(m, field), None)
+    # The probe takes all three as raw CDR and reads the one float it needs at its fixed offset:
+    # the 1 kHz state stream would otherwise keep the probe's Python busy deserializing, and that
+    # queueing would be charged to the node. Same treatment for the two echoes.
+    import struct
+    from rclpy.serialization import serialize_message
+    marker = 12345.678125
+
+    def offset_of(ty, field, **strings):
+        # Strings before the field shift it: the template carries the ones the sender sends.
+        m = ty(**strings)
+        setattr(m, field, marker)
+        return serialize_message(m).index(struct.pack("<d", marker))
+
+    strings = {"road -> state": {"header": Header(frame_id="base_link"), "absorber": "ides"},  # the node's defaults
+               "rclpy echo RTT": {"header": Header(frame_id="road")},
+               "ros2-client echo RTT": {"header": Header(frame_id="road")}}
+
+    def receiver(key, ty, field):
+        off = offset_of(ty, field, **strings[key])
+
+        def cb(raw):
+            t = sent[key].pop(struct.unpack_from("<d", raw, off)[0], None)
             if t is not None:
                 got[key].append(time.monotonic() - t)
         return cb
 
-    subs = [probe.create_subscription(ty, topic, receiver(k, field), q) for k, (_, ty, topic, field) in paths.items()]
+    subs = [probe.create_subscription(ty, topic, receiver(k, ty, field), q, raw=True) for k, (_, ty, topic, field) in paths.items()]
     ok = spin(20.0, lambda: all(p.get_subscription_count() > 0 for p, *_ in paths.values())
               and all(probe.count_publishers(topic) > 0 for _, _, topic, _ in paths.values()))
     assert ok, "latency set-up: node or echoes not matched"

@@ -483,6 +483,9 @@ fn open(
         .library(concat!("half_car ", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(opts.zstd_level)
+        // Compress on this (low-priority) thread: the crate's default starts a zstd worker per
+        // core, and their bursts at each chunk flush took both cores from the plant loop.
+        .compression_threads(0)
         .chunk_size(Some(opts.chunk_size))
         .create(BufWriter::with_capacity(1 << 16, sink))
         .map_err(|e| io_error(path, e))?;
@@ -521,6 +524,10 @@ fn writer_thread(
     rx: mpsc::Receiver<Cmd>,
     shared: &Arc<Shared>,
 ) -> Vec<u64> {
+    // Below the plant loop and DDS: nice 10 for this thread (Linux per-thread nice). The queue
+    // absorbs the delay; a loop waiting for a CPU would not.
+    // SAFETY: setpriority on this thread's own id; a failure leaves the default priority.
+    unsafe { libc::setpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t, 10) };
     let mut counts = vec![0u64; topics.len()];
     let mut opened = match open(opts, topics, schemas, shared) {
         Ok(w) => Some(w),
