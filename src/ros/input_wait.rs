@@ -4,7 +4,7 @@
 //! next tick (up to one period later), and the deadline keeps the nanosecond resolution of
 //! `clock_nanosleep` (epoll's own timeout counts in milliseconds).
 
-use super::plant_loop::{monotonic_ns, sleep_until, Wake};
+use super::plant_loop::{monotonic_ns, sleep_to_deadline, Wake};
 use ros2_client::dds::rustdds::mio1::{event::Source, unix::SourceFd, Events, Interest, Poll, Token};
 use std::io;
 use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
@@ -106,13 +106,10 @@ impl InputWaiter {
             }
         }
     }
-}
 
-impl InputWaiter {
     fn sleep_blind(&mut self, deadline_ns: u64) -> Wake {
         self.blind = true;
-        sleep_until(deadline_ns);
-        Wake::Deadline
+        sleep_to_deadline(deadline_ns)
     }
 
     /// Has a wait ever slept without watching the inputs? Then the caller must look at them

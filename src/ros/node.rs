@@ -188,10 +188,7 @@ impl PlantIo for DdsIo {
                 self.input_signalled |= wake == Wake::Input;
                 wake
             }
-            None => {
-                plant_loop::sleep_until(deadline_ns);
-                Wake::Deadline
-            }
+            None => plant_loop::sleep_to_deadline(deadline_ns),
         }
     }
     fn publish_metrics(&mut self, m: Metrics) -> Result<(), String> {

@@ -43,7 +43,7 @@ pub fn realtime_offset_ns() -> Option<i64> {
 }
 
 /// Sleep until an absolute CLOCK_MONOTONIC time (no relative-sleep drift); at once if it passed.
-pub fn sleep_until(deadline_ns: u64) {
+fn sleep_until(deadline_ns: u64) {
     if monotonic_ns() >= deadline_ns {
         return;
     }
@@ -52,6 +52,12 @@ pub fn sleep_until(deadline_ns: u64) {
     while unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) }
         == libc::EINTR
     {}
+}
+
+/// Sleep until `deadline_ns`: the wait of a transport that does not watch its inputs.
+pub fn sleep_to_deadline(deadline_ns: u64) -> Wake {
+    sleep_until(deadline_ns);
+    Wake::Deadline
 }
 
 /// Ask the kernel not to coalesce this thread's timers (default slack is 50 us).
@@ -141,8 +147,7 @@ pub trait PlantIo {
     /// Wait until `deadline_ns` (CLOCK_MONOTONIC) has passed, or return [`Wake::Input`] before
     /// it as soon as an input message is waiting. This default only sleeps.
     fn wait(&mut self, deadline_ns: u64) -> Wake {
-        sleep_until(deadline_ns);
-        Wake::Deadline
+        sleep_to_deadline(deadline_ns)
     }
     fn publish_metrics(&mut self, m: Metrics) -> Result<(), String>;
     fn publish_state(&mut self, s: State) -> Result<(), String>;
@@ -512,7 +517,8 @@ impl<I: PlantIo> PlantLoop<I> {
         let start_ns = monotonic_ns();
         let mut seg = self.segment(start_ns);
         if !self.settings.sim_time {
-            self.time_base_ns = (wall_ns() as f64 - self.sim.time() * 1e9) as u64;
+            // Fallback if the offset cannot be read cleanly; integer ns (f64 loses ~256 ns here).
+            self.time_base_ns = wall_ns().saturating_sub((self.sim.time() * 1e9).round() as u64);
             self.follow_system_clock(&seg);
         }
         self.clock.ros_ns.store(self.time_base_ns, Ordering::Relaxed);
@@ -740,8 +746,7 @@ mod tests {
                 self.road.push(m);
                 return Wake::Input;
             }
-            sleep_until(deadline_ns);
-            Wake::Deadline
+            sleep_to_deadline(deadline_ns)
         }
         fn publish_metrics(&mut self, m: Metrics) -> Result<(), String> {
             self.metrics.push(m);
