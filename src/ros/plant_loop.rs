@@ -731,19 +731,24 @@ mod tests {
         clocks: Vec<Time>,
         road: Vec<RoadProfile>,
         actuator: Vec<ActuatorForce>,
-        /// (index of the wait call, road sample that arrives during it)
+        /// (states published, road sample that arrives in the first wait after that many)
         arrivals: Vec<(usize, RoadProfile)>,
         /// (deadline, states published so far) at each wait call
         waits: Vec<(u64, usize)>,
+        /// Indices of the wait calls that delivered an arrival.
+        delivered: Vec<usize>,
     }
 
     impl PlantIo for FakeIo {
         fn wait(&mut self, deadline_ns: u64) -> Wake {
+            // Keyed to the plant's progress, not to call counts: a late tick (a loaded machine)
+            // merges deadlines and would shift every call index after it.
             let call = self.waits.len();
             self.waits.push((deadline_ns, self.states.len()));
-            if let Some(i) = self.arrivals.iter().position(|(c, _)| *c == call) {
+            if let Some(i) = self.arrivals.iter().position(|(n, _)| self.states.len() >= *n) {
                 let (_, m) = self.arrivals.remove(i);
                 self.road.push(m);
+                self.delivered.push(call);
                 return Wake::Input;
             }
             sleep_to_deadline(deadline_ns)
@@ -825,25 +830,26 @@ mod tests {
         s.publish_rate_hz = 1000.0;
         let (log, _rx) = channel();
         let mk = |t: f64, z: f64| RoadProfile { header: Header { stamp: crate::interface::stamp(t), frame_id: String::new() }, front: z, rear: 0.0, has_rear: false };
-        // Wait call k is for deadline k + 1 until an input comes: call 3 waits for the step to
-        // 4 ms with 3 steps done. A sample arrives in it, a second one in the next call.
-        let io = FakeIo { arrivals: vec![(3, mk(0.003, 0.02)), (4, mk(0.0035, 0.03))], ..Default::default() };
+        // A sample arrives while the loop waits with 3 steps done, a second one in the next wait
+        // (both stamped in the plant's past: the newest one holds).
+        let io = FakeIo { arrivals: vec![(3, mk(0.0001, 0.02)), (3, mk(0.0002, 0.03))], ..Default::default() };
         let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, "t", log);
         let (_tx, rx) = channel();
         let sum = lp.run(&rx, &AtomicBool::new(false));
-        let w = &lp.io.waits;
+        let (w, d) = (&lp.io.waits, &lp.io.delivered);
         assert_eq!(sum.steps, 10);
-        // The first sample ran the 4 ms step before its deadline ...
-        assert_eq!((w[3].1, w[4].1), (3, 4), "{w:?}");
-        assert_eq!(w[3].0, w[4].0);
-        // ... the second one, in the same period, waits for the 5 ms step (one step ahead at most).
-        assert_eq!((w[5].0, w[5].1), (w[3].0, 4), "{w:?}");
-        assert!(w[6].0 > w[5].0 && w[6].1 == 4, "{w:?}");
+        let (a, b) = (d[0], d[1]);
+        assert_eq!(b, a + 1, "{w:?}");
+        let done = w[a].1;
+        // The first sample ran the step due at that deadline inside the wait ...
+        assert_eq!((w[b].0, w[b].1), (w[a].0, done + 1), "{w:?}");
+        // ... the second one, in the same period, did not run another (one step ahead at most).
+        assert_eq!((w[b + 1].0, w[b + 1].1), (w[a].0, done + 1), "{w:?}");
         assert_eq!(lp.counters.early_steps, 1);
         let st = &lp.io.states;
-        assert_eq!(crate::interface::seconds(&st[3].header.stamp), 0.004);
-        assert_eq!(st[3].front_road_z, 0.02);
-        assert_eq!(st[4].front_road_z, 0.03);
+        assert_eq!(crate::interface::seconds(&st[done].header.stamp), (done + 1) as f64 * 0.001);
+        assert_eq!(st[done].front_road_z, 0.02);
+        assert_eq!(st[done + 1].front_road_z, 0.03);
         assert_eq!(st.len(), 10);
     }
 
@@ -865,7 +871,8 @@ mod tests {
         let at = |ns: u64| Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 };
         let sample = |ns: u64, z: f64| RoadProfile { header: Header { stamp: at(ns), frame_id: String::new() }, front: z, rear: 0.0, has_rear: false };
         // Road samples from a sender on the same system clock: 0.01 m stamped 0.05 s into the
-        // run, before the step; 0.04 m stamped 0.2 s into it on the stepped clock, arriving then.
+        // run, before the step; 0.04 m stamped 0.2 s into it on the stepped clock, arriving then
+        // (after 50 and 200 published states).
         let io = FakeIo {
             arrivals: vec![(50, sample(start_wall + 50_000_000, 0.01)), (200, sample(start_wall + 250_000_000, 0.04))],
             ..Default::default()
