@@ -490,11 +490,17 @@ impl<I: PlantIo> PlantLoop<I> {
     /// CLOCK_MONOTONIC. The two part when the system clock is slewed (NTP: up to 0.5 ms/s) or
     /// stepped, so the mapping sim time -> Unix time is re-read every tick. Otherwise stamps
     /// drift from other nodes' `now()`, and road samples stamped by them would be applied off
-    /// their time by as much.
+    /// their time by as much. The mapping moves only when it is off by more than
+    /// `FOLLOW_TOLERANCE_NS`: each reading of the offset has microseconds of noise, and stamps
+    /// should stay exact multiples of the period between real corrections.
     fn follow_system_clock(&mut self, seg: &Segment) {
+        const FOLLOW_TOLERANCE_NS: i64 = 100_000;
         if let Some(offset) = (self.system_clock)() {
             let mono_at_sim_zero = seg.wall0_ns as i64 - (seg.sim_t0 * 1e9).round() as i64;
-            self.time_base_ns = (mono_at_sim_zero + offset).max(0) as u64;
+            let base = (mono_at_sim_zero + offset).max(0);
+            if (base - self.time_base_ns as i64).abs() > FOLLOW_TOLERANCE_NS {
+                self.time_base_ns = base as u64;
+            }
         }
     }
 
