@@ -161,3 +161,87 @@ def call(probe, srv_type, name, request, timeout=30.0):
 
 def finite(x):
     return isinstance(x, float) and math.isfinite(x)
+
+
+def header(probe, shift_s=0.0, frame_id="road"):
+    """A std_msgs Header stamped now on the probe's clock, shifted by `shift_s` seconds."""
+    from std_msgs.msg import Header
+    h = Header(stamp=probe.get_clock().now().to_msg(), frame_id=frame_id)
+    ns = h.stamp.sec * 10**9 + h.stamp.nanosec + int(shift_s * 1e9)
+    h.stamp.sec, h.stamp.nanosec = ns // 10**9, ns % 10**9
+    return h
+
+
+def matched(probe, pub, timeout=10.0):
+    assert spin_for(probe, timeout, lambda: pub.get_subscription_count() > 0), "the node did not subscribe"
+
+
+def publish_for(probe, pub, seconds, make, rate_hz=50.0):
+    """Publish make() on `pub` at `rate_hz` for `seconds` of wall time, spinning the probe."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pub.publish(make())
+        spin_for(probe, 1.0 / rate_hz)
+
+
+def loop_status(diagnostics):
+    """The key-values of the newest /diagnostics status of the plant loop in a Collector."""
+    for arr in reversed(diagnostics.msgs):
+        for s in arr.status:
+            if s.name.endswith("plant loop"):
+                return {v.key: v.value for v in s.values}
+    return {}
+
+
+def counted(probe, diagnostics, key, at_least, timeout=5.0):
+    """Wait until /diagnostics counts `at_least` of `key`; the last value seen."""
+    spin_for(probe, timeout, lambda: int(loop_status(diagnostics).get(key, "0")) >= at_least)
+    return int(loop_status(diagnostics).get(key, "0"))
+
+
+class RoadTopicPlant:
+    """A node on road.source:=topic, a RoadProfile publisher matched to it, and collectors of
+    its State and /diagnostics."""
+
+    def __init__(self, probe, node, pub, states, diagnostics):
+        self.probe, self.node, self.pub, self.states, self.diagnostics = probe, node, pub, states, diagnostics
+
+    def sample(self, front, rear=None, shift_s=0.0):
+        """A RoadProfile stamped now (+ shift_s); the rear given when `rear` is."""
+        from half_car_msgs.msg import RoadProfile
+        return RoadProfile(header=header(self.probe, shift_s), front=front, rear=0.0 if rear is None else rear,
+                           has_rear=rear is not None)
+
+    def publish(self, front, rear=None, shift_s=0.0):
+        self.pub.publish(self.sample(front, rear, shift_s))
+
+    def publish_for(self, seconds, front, rear=None, rate_hz=50.0):
+        publish_for(self.probe, self.pub, seconds, lambda: self.sample(front, rear), rate_hz)
+
+    def counted(self, key, at_least, timeout=5.0):
+        return counted(self.probe, self.diagnostics, key, at_least, timeout)
+
+    def status(self):
+        return loop_status(self.diagnostics)
+
+
+@pytest.fixture
+def road_topic_plant(ros, start_node, collect):
+    """road_topic_plant(*ros_args) starts a node that takes its road from /half_car/road and
+    returns a RoadTopicPlant once the node has subscribed to the probe's publisher."""
+    pubs = []
+
+    def start(*ros_args):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from half_car_msgs.msg import RoadProfile, State
+        node = start_node("-p", "road.source:=topic", *ros_args)
+        states = collect(State, "/half_car/state", depth=1000)
+        diagnostics = collect(DiagnosticArray, "/diagnostics")
+        pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
+        pubs.append(pub)
+        matched(ros, pub)
+        return RoadTopicPlant(ros, node, pub, states, diagnostics)
+
+    yield start
+    for pub in pubs:
+        ros.destroy_publisher(pub)

@@ -12,12 +12,11 @@ import struct
 import time
 from pathlib import Path
 
-from conftest import call, reliable, spin_for, stamp_s
+from conftest import call, counted, header, matched, publish_for, reliable, spin_for, stamp_s
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
-from half_car_msgs.msg import ActuatorForce, RoadProfile, State
+from half_car_msgs.msg import ActuatorForce, State
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters, SetParametersAtomically
-from std_msgs.msg import Header
 from test_node_params import N, dbl, get, intp, set_each, strp
 
 # The node's defaults (params/default.yaml): the limits an attacker meets.
@@ -44,37 +43,14 @@ def rss_kib(pid):
     raise AssertionError("no VmRSS")
 
 
-def loop_status(d):
-    """The key-values of the newest /diagnostics status of the plant loop."""
-    for arr in reversed(d.msgs):
-        for s in arr.status:
-            if s.name.endswith("plant loop"):
-                return {v.key: v.value for v in s.values}
-    return {}
 
 
-def counted(ros, d, key, at_least, timeout=5.0):
-    """Wait until /diagnostics counts `at_least` of `key`; the last value seen."""
-    spin_for(ros, timeout, lambda: int(loop_status(d).get(key, "0")) >= at_least)
-    return int(loop_status(d).get(key, "0"))
 
 
-def header(ros, shift_s=0.0):
-    h = Header(stamp=ros.get_clock().now().to_msg(), frame_id="road")
-    ns = h.stamp.sec * 10**9 + h.stamp.nanosec + int(shift_s * 1e9)
-    h.stamp.sec, h.stamp.nanosec = ns // 10**9, ns % 10**9
-    return h
 
 
-def matched(ros, pub):
-    assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0), "the node did not subscribe"
 
 
-def publish_for(ros, pub, seconds, make, rate_hz=50.0):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        pub.publish(make())
-        spin_for(ros, 1.0 / rate_hz)
 
 
 def mcap_records(b):
@@ -221,23 +197,16 @@ def test_3_a_huge_force_is_saturated_time_runs_on_and_no_burst_follows(ros, star
         ros.destroy_publisher(pub)
 
 
-def test_3_a_huge_road_sample_is_refused_counted_and_time_runs_on(ros, start_node, collect):
-    start_node("-p", "road.source:=topic")
-    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics")
-    try:
-        matched(ros, pub)
-        publish_for(ros, pub, 0.5, lambda: RoadProfile(header=header(ros), front=0.01, rear=0.01, has_rear=True))
-        for z in (1e12, 1e300):
-            pub.publish(RoadProfile(header=header(ros), front=z, rear=z, has_rear=True))
-            spin_for(ros, 0.05)
-        got, span = states_advance(ros, s, 1.5)
-        assert len(got) > 100 and span > 1.0, (len(got), span)
-        assert all(m.front_road_z == 0.01 for m in got), {m.front_road_z for m in got}
-        assert counted(ros, d, "road_rejected_too_high", 2) == 2
-    finally:
-        ros.destroy_publisher(pub)
+def test_3_a_huge_road_sample_is_refused_counted_and_time_runs_on(road_topic_plant):
+    plant = road_topic_plant()
+    plant.publish_for(0.5, 0.01, 0.01)
+    for z in (1e12, 1e300):
+        plant.publish(z, z)
+        spin_for(plant.probe, 0.05)
+    got, span = states_advance(plant.probe, plant.states, 1.5)
+    assert len(got) > 100 and span > 1.0, (len(got), span)
+    assert all(m.front_road_z == 0.01 for m in got), {m.front_road_z for m in got}
+    assert plant.counted("road_rejected_too_high", 2) == 2
 
 
 # ---- 4. Memory exhaustion through parameter strings ----
@@ -347,23 +316,17 @@ def test_6_large_replies_are_answered_or_refused_and_the_client_is_served_after(
 
 # ---- 7. One future stamp must not block the road ----
 
-def test_7_a_sample_stamped_an_hour_ahead_is_refused_and_later_ones_apply(ros, start_node, collect):
-    start_node("-p", "road.source:=topic")
-    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics")
-    try:
-        matched(ros, pub)
-        publish_for(ros, pub, 0.5, lambda: RoadProfile(header=header(ros), front=0.01, rear=0.01, has_rear=True))
-        pub.publish(RoadProfile(header=header(ros, 3600.0), front=0.5, rear=0.5, has_rear=True))
-        spin_for(ros, 0.1)
-        publish_for(ros, pub, 1.0, lambda: RoadProfile(header=header(ros), front=0.02, rear=0.02, has_rear=True))
-        assert spin_for(ros, 2.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.02), s.msgs[-1].front_road_z
-        assert all(m.front_road_z != 0.5 for m in s.msgs)
-        assert counted(ros, d, "road_rejected_future", 1) == 1
-        assert int(loop_status(d)["road_rejected_out_of_order"]) == 0
-    finally:
-        ros.destroy_publisher(pub)
+def test_7_a_sample_stamped_an_hour_ahead_is_refused_and_later_ones_apply(road_topic_plant):
+    plant = road_topic_plant()
+    s = plant.states
+    plant.publish_for(0.5, 0.01, 0.01)
+    plant.publish(0.5, 0.5, shift_s=3600.0)
+    spin_for(plant.probe, 0.1)
+    plant.publish_for(1.0, 0.02, 0.02)
+    assert spin_for(plant.probe, 2.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.02), s.msgs[-1].front_road_z
+    assert all(m.front_road_z != 0.5 for m in s.msgs)
+    assert plant.counted("road_rejected_future", 1) == 1
+    assert int(plant.status()["road_rejected_out_of_order"]) == 0
 
 
 # ---- 8. Minor: integer range, stamp, undecodable samples ----
@@ -376,32 +339,23 @@ def test_8_a_seed_past_2_to_the_53_is_refused(ros, start_node):
     assert r.successful, r.reason
 
 
-def test_8_a_stamp_with_nanosec_of_a_second_or_more_is_refused_and_counted(ros, start_node, collect):
-    start_node("-p", "road.source:=topic")
-    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics")
-    try:
-        matched(ros, pub)
-        publish_for(ros, pub, 0.5, lambda: RoadProfile(header=header(ros), front=0.01, rear=0.01, has_rear=True))
-        for ns in (1_000_000_000, 4_294_967_295):
-            h = header(ros)
-            h.stamp.sec -= 1  # the same instant, written with nanosec past a second
-            h.stamp.nanosec = ns
-            pub.publish(RoadProfile(header=h, front=0.03, rear=0.03, has_rear=True))
-        spin_for(ros, 0.5)
-        assert all(m.front_road_z != 0.03 for m in s.msgs)
-        assert counted(ros, d, "road_rejected_bad_stamp", 2) == 2
-    finally:
-        ros.destroy_publisher(pub)
+def test_8_a_stamp_with_nanosec_of_a_second_or_more_is_refused_and_counted(road_topic_plant):
+    plant = road_topic_plant()
+    plant.publish_for(0.5, 0.01, 0.01)
+    for ns in (1_000_000_000, 4_294_967_295):
+        m = plant.sample(0.03, 0.03)
+        m.header.stamp.sec -= 1  # the same instant, written with nanosec past a second
+        m.header.stamp.nanosec = ns
+        plant.pub.publish(m)
+    spin_for(plant.probe, 0.5)
+    assert all(m.front_road_z != 0.03 for m in plant.states.msgs)
+    assert plant.counted("road_rejected_bad_stamp", 2) == 2
 
 
-def test_8_undecodable_samples_are_counted_and_the_next_good_one_applies(ros, start_node, collect):
-    start_node("-p", "road.source:=topic")
-    road = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
+def test_8_undecodable_samples_are_counted_and_the_next_good_one_applies(ros, road_topic_plant):
+    plant = road_topic_plant()
+    road, s = plant.pub, plant.states
     force = ros.create_publisher(ActuatorForce, "/half_car/actuator_force", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics")
     cdr_le = b"\x00\x01\x00\x00"  # the encapsulation header of little-endian CDR
     garbage = [
         cdr_le + b"\x01\x02\x03",  # cut inside the stamp
@@ -409,16 +363,14 @@ def test_8_undecodable_samples_are_counted_and_the_next_good_one_applies(ros, st
         b"\x07\x07\x07\x07" + b"\x00" * 40,  # an encapsulation no decoder knows
     ]
     try:
-        matched(ros, road)
         matched(ros, force)
-        publish_for(ros, road, 0.3, lambda: RoadProfile(header=header(ros), front=0.01, rear=0.01, has_rear=True))
+        plant.publish_for(0.3, 0.01, 0.01)
         for g in garbage:
             road.publish(g)
             force.publish(g)
-        road.publish(RoadProfile(header=header(ros), front=0.04, rear=0.04, has_rear=True))
+        plant.publish(0.04, 0.04)
         assert spin_for(ros, 2.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.04), s.msgs[-1].front_road_z
-        assert counted(ros, d, "road_rejected_undecodable", 3) == 3
-        assert counted(ros, d, "actuator_rejected_undecodable", 3) == 3
+        assert plant.counted("road_rejected_undecodable", 3) == 3
+        assert plant.counted("actuator_rejected_undecodable", 3) == 3
     finally:
-        ros.destroy_publisher(road)
         ros.destroy_publisher(force)

@@ -4,63 +4,35 @@ times out; bad road samples are refused and counted."""
 import math
 import time
 
-from conftest import spin_for
-from half_car_msgs.msg import State, RoadProfile, ActuatorForce, Metrics
-from diagnostic_msgs.msg import DiagnosticArray
+from conftest import header, reliable, spin_for
+from half_car_msgs.msg import State, ActuatorForce, Metrics
 from test_node_params import get
-from conftest import reliable
 
 
-def now_stamp(ros):
-    return ros.get_clock().now().to_msg()
-
-
-def test_road_on_topic_drives_the_plant(ros, start_node, collect):
-    start_node("-p", "road.source:=topic")
-    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics")
-    try:
-        assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
-        # A 5 cm step under both wheels (rear given). Static truth: the whole car rises 5 cm
-        # (all springs back at their static length).
-        end, sent = time.monotonic() + 4.0, 0
-        while time.monotonic() < end:
-            pub.publish(RoadProfile(header=_hdr(ros), front=0.05, rear=0.05, has_rear=True))
-            sent += 1
-            spin_for(ros, 0.02)
-        last = s.msgs[-1]
-        assert last.front_road_z == 0.05 and last.rear_road_z == 0.05
-        assert abs(last.body_z - 0.05) < 2e-3 and abs(last.front_wheel_z - 0.05) < 2e-3, (last.body_z, last.front_wheel_z)
-        # Bad samples: NaN, a stamp before the newest sample, one older than road.max_age_s
-        # (1 s) and one further ahead than road.max_lead_s are refused and counted by kind.
-        pub.publish(RoadProfile(header=_hdr(ros), front=math.nan, rear=0.0, has_rear=True))
-        for shift, front in ((-0.5, 0.07), (-10.0, 0.07), (3600.0, 0.07)):
-            h = _hdr(ros)
-            ns = h.stamp.sec * 10**9 + h.stamp.nanosec + int(shift * 1e9)
-            h.stamp.sec, h.stamp.nanosec = ns // 10**9, ns % 10**9
-            pub.publish(RoadProfile(header=h, front=front, rear=front, has_rear=True))
-
-        def counted():
-            if not d.msgs:
-                return False
-            kv = {v.key: v.value for v in d.msgs[-1].status[0].values}
-            return (kv.get("road_rejected_nonfinite") == "1" and kv.get("road_rejected_out_of_order") == "1"
-                    and kv.get("road_rejected_stale") == "1" and kv.get("road_rejected_future") == "1")
-
-        assert spin_for(ros, 5.0, counted), [(v.key, v.value) for v in d.msgs[-1].status[0].values]
-        assert s.msgs[-1].front_road_z == 0.05
-        # Samples are taken when they arrive: one that comes while the loop waits for a deadline
-        # runs that step at once. The loop waits most of each 1 ms period, so most samples do.
-        kv = {v.key: v.value for v in d.msgs[-1].status[0].values}
-        assert int(kv["early_steps_on_input"]) >= sent // 2, (kv["early_steps_on_input"], sent)
-    finally:
-        ros.destroy_publisher(pub)
-
-
-def _hdr(ros):
-    from std_msgs.msg import Header
-    return Header(stamp=now_stamp(ros), frame_id="road")
+def test_road_on_topic_drives_the_plant(road_topic_plant):
+    plant = road_topic_plant()
+    s = plant.states
+    # A 5 cm step under both wheels (rear given). Static truth: the whole car rises 5 cm
+    # (all springs back at their static length).
+    end, sent = time.monotonic() + 4.0, 0
+    while time.monotonic() < end:
+        plant.publish(0.05, 0.05)
+        sent += 1
+        spin_for(plant.probe, 0.02)
+    last = s.msgs[-1]
+    assert last.front_road_z == 0.05 and last.rear_road_z == 0.05
+    assert abs(last.body_z - 0.05) < 2e-3 and abs(last.front_wheel_z - 0.05) < 2e-3, (last.body_z, last.front_wheel_z)
+    # Bad samples: NaN, a stamp before the newest sample, one older than road.max_age_s
+    # (1 s) and one further ahead than road.max_lead_s are refused and counted by kind.
+    plant.publish(math.nan, 0.0)
+    for shift in (-0.5, -10.0, 3600.0):
+        plant.publish(0.07, 0.07, shift_s=shift)
+    kinds = ("road_rejected_nonfinite", "road_rejected_out_of_order", "road_rejected_stale", "road_rejected_future")
+    assert spin_for(plant.probe, 5.0, lambda: all(plant.status().get(k) == "1" for k in kinds)), plant.status()
+    assert s.msgs[-1].front_road_z == 0.05
+    # Samples are taken when they arrive: one that comes while the loop waits for a deadline
+    # runs that step at once. The loop waits most of each 1 ms period, so most samples do.
+    assert int(plant.status()["early_steps_on_input"]) >= sent // 2, (plant.status()["early_steps_on_input"], sent)
 
 
 def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
@@ -78,7 +50,7 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
         f = 900.0
         end = time.monotonic() + 4.0
         while time.monotonic() < end:
-            pub.publish(ActuatorForce(header=_hdr(ros), front=f, rear=f))
+            pub.publish(ActuatorForce(header=header(ros), front=f, rear=f))
             spin_for(ros, 0.02)
         last = s.msgs[-1]
         assert last.front_actuator_force == f and last.rear_actuator_force == f

@@ -19,10 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, spin_for, reliable
+from conftest import ROOT, spin_for
 from _recording import half_car, mcap_messages
-from half_car_msgs.msg import RoadProfile, State
-from diagnostic_msgs.msg import DiagnosticArray
+from half_car_msgs.msg import RoadProfile
 from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType
 from test_node_params import set_each
 
@@ -193,20 +192,17 @@ def test_clock_has_one_type_and_only_in_sim_time(ros, start_node):
     assert clock_endpoints(ros, "sim_plant") == [("publisher", "rosgraph_msgs/msg/Clock")]
 
 
-def test_unstamped_road_samples_all_apply(ros, start_node, collect):
+def test_unstamped_road_samples_all_apply(road_topic_plant):
     # `ros2 topic pub /half_car/road half_car_msgs/msg/RoadProfile "{front: 0.02}"` sends stamp 0:
     # each such sample is taken at its arrival, not refused as older than the one before.
-    start_node("-p", "road.source:=topic")
-    pub = ros.create_publisher(RoadProfile, "/half_car/road", reliable())
-    s = collect(State, "/half_car/state", depth=1000)
-    d = collect(DiagnosticArray, "/diagnostics", depth=100)
-    assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
+    plant = road_topic_plant()
+    s, d = plant.states, plant.diagnostics
     heights = [0.01, 0.02, 0.03, 0.015, 0.0]
     for z in heights:
-        pub.publish(RoadProfile(front=z))   # header left default: stamp 0
-        assert spin_for(ros, 5.0, lambda: s.msgs and s.msgs[-1].front_road_z == z), (z, s.msgs[-1].front_road_z)
+        plant.pub.publish(RoadProfile(front=z))   # header left default: stamp 0
+        assert spin_for(plant.probe, 5.0, lambda: s.msgs and s.msgs[-1].front_road_z == z), (z, s.msgs[-1].front_road_z)
     n = len(d.msgs)
-    assert spin_for(ros, 5.0, lambda: len(d.msgs) > n + 1)
+    assert spin_for(plant.probe, 5.0, lambda: len(d.msgs) > n + 1)
     values = {kv.key: kv.value for st in d.msgs[-1].status for kv in st.values}
     refused = {k: v for k, v in values.items() if k.startswith("road_rejected") and v != "0"}
     assert refused == {}, refused
