@@ -71,6 +71,52 @@ impl ChoiceError {
     }
 }
 
+/// The names of a choice parameter's variants, written once: `NAMES` (in declaration order),
+/// `name()`, `Display`, and a `FromStr` that takes each name or alias in any ASCII case and
+/// refuses anything else with a [`ChoiceError`] listing the names.
+///
+/// ```
+/// #[derive(Clone, Copy, Debug, PartialEq)]
+/// enum Side { Front, Rear }
+/// half_car::named_choice!(Side, "side", { Front => "front" | "f", Rear => "rear" });
+/// assert_eq!("F".parse::<Side>().unwrap(), Side::Front);
+/// assert_eq!(Side::NAMES, ["front", "rear"]);
+/// assert_eq!("up".parse::<Side>().unwrap_err().to_string(), "unknown side 'up': allowed are front, rear");
+/// ```
+#[macro_export]
+macro_rules! named_choice {
+    ($ty:ident, $what:literal, { $($variant:ident => $name:literal $(| $alias:literal)*),+ $(,)? }) => {
+        impl $ty {
+            /// Names, in the order the variants are declared.
+            pub const NAMES: [&'static str; [$($name),+].len()] = [$($name),+];
+
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name,)+
+                }
+            }
+        }
+
+        impl ::std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut ::std::fmt::Formatter<'_>) -> ::std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl ::std::str::FromStr for $ty {
+            type Err = $crate::validation::ChoiceError;
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                $(
+                    if s.eq_ignore_ascii_case($name) $(|| s.eq_ignore_ascii_case($alias))* {
+                        return Ok($ty::$variant);
+                    }
+                )+
+                Err($crate::validation::ChoiceError::new($what, s, &$ty::NAMES))
+            }
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

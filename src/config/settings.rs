@@ -1,11 +1,9 @@
 //! Everything a plant run is configured by, as plain values.
 
 use crate::physics::{AbsorberKind, HalfCarParams};
-use crate::validation::{ChoiceError, ParamError, Range};
+use crate::validation::{ParamError, Range};
 use crate::road::iso8608::{self, OuSpec};
 use crate::road::RoadSpec;
-use std::fmt;
-use std::str::FromStr;
 
 /// Where the road comes from (`road.source`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,36 +18,12 @@ pub enum RoadSource {
     File,
 }
 
-impl RoadSource {
-    pub const NAMES: [&'static str; 4] = ["iso8608", "harmonic", "topic", "file"];
-    pub fn name(self) -> &'static str {
-        match self {
-            RoadSource::Iso8608 => "iso8608",
-            RoadSource::Harmonic => "harmonic",
-            RoadSource::Topic => "topic",
-            RoadSource::File => "file",
-        }
-    }
-}
-
-impl fmt::Display for RoadSource {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for RoadSource {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s {
-            "iso8608" | "iso" => Ok(RoadSource::Iso8608),
-            "harmonic" => Ok(RoadSource::Harmonic),
-            "topic" => Ok(RoadSource::Topic),
-            "file" => Ok(RoadSource::File),
-            _ => Err(ChoiceError::new("road source", s, &RoadSource::NAMES)),
-        }
-    }
-}
+crate::named_choice!(RoadSource, "road source", {
+    Iso8608 => "iso8608" | "iso",
+    Harmonic => "harmonic",
+    Topic => "topic",
+    File => "file",
+});
 
 /// Road settings (`road.*`).
 #[derive(Clone, Debug, PartialEq)]

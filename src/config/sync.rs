@@ -3,7 +3,6 @@
 //! control periods, each integrated only once its inputs, stamped with the period's start, came).
 
 use crate::validation::{ChoiceError, ParamError, Range};
-use std::fmt;
 use std::str::FromStr;
 
 /// `sync`: free running or in lockstep.
@@ -16,32 +15,7 @@ pub enum SyncMode {
     Lockstep,
 }
 
-impl SyncMode {
-    pub const NAMES: [&'static str; 2] = ["free", "lockstep"];
-    pub fn name(self) -> &'static str {
-        match self {
-            SyncMode::Free => "free",
-            SyncMode::Lockstep => "lockstep",
-        }
-    }
-}
-
-impl fmt::Display for SyncMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for SyncMode {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s {
-            "free" => Ok(SyncMode::Free),
-            "lockstep" => Ok(SyncMode::Lockstep),
-            _ => Err(ChoiceError::new("sync mode", s, &SyncMode::NAMES)),
-        }
-    }
-}
+crate::named_choice!(SyncMode, "sync mode", { Free => "free", Lockstep => "lockstep" });
 
 /// `sync.inputs`: what a lockstep period waits for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

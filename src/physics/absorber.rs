@@ -1,10 +1,7 @@
 //! The absorber branch laws of model section 2: the element that sits between the body corner and
 //! the massless node whose inerter joins the wheel.
 
-use crate::validation::ChoiceError;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
 
 /// Which half-car variant (model section 2): no absorber, the INES or the IDES.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -20,17 +17,6 @@ pub enum AbsorberKind {
 
 impl AbsorberKind {
     pub const ALL: [AbsorberKind; 3] = [AbsorberKind::Original, AbsorberKind::Ines, AbsorberKind::Ides];
-    /// Names, in the order of [`AbsorberKind::ALL`].
-    pub const NAMES: [&'static str; 3] = ["original", "ines", "ides"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            AbsorberKind::Original => "original",
-            AbsorberKind::Ines => "ines",
-            AbsorberKind::Ides => "ides",
-        }
-    }
-
     /// Whether the variant carries absorber node states (12 states instead of 8).
     pub fn has_node(self) -> bool {
         self != AbsorberKind::Original
@@ -62,23 +48,8 @@ impl AbsorberKind {
     }
 }
 
-impl fmt::Display for AbsorberKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for AbsorberKind {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s.to_ascii_lowercase().as_str() {
-            "original" | "passive" => Ok(AbsorberKind::Original),
-            "ines" => Ok(AbsorberKind::Ines),
-            "ides" => Ok(AbsorberKind::Ides),
-            _ => Err(ChoiceError::new("absorber", s, &AbsorberKind::NAMES)),
-        }
-    }
-}
+// NAMES are in the order of `AbsorberKind::ALL`.
+crate::named_choice!(AbsorberKind, "absorber", { Original => "original" | "passive", Ines => "ines", Ides => "ides" });
 
 /// Parameters of one axle's absorber. Units of `kb`, `cb` depend on the kind
 /// (see [`AbsorberKind::kb_unit`], [`AbsorberKind::cb_unit`]).

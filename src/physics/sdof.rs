@@ -3,10 +3,7 @@
 //! arrangements around a massless node.
 
 use crate::integrate::OdeSystem;
-use crate::validation::ChoiceError;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
 
 /// Arrangement of the IDES network between mass and base (model section 7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -24,15 +21,6 @@ pub enum SdofType {
 impl SdofType {
     pub const ALL: [SdofType; 4] = [SdofType::I, SdofType::II, SdofType::III, SdofType::IV];
 
-    pub fn name(self) -> &'static str {
-        match self {
-            SdofType::I => "I",
-            SdofType::II => "II",
-            SdofType::III => "III",
-            SdofType::IV => "IV",
-        }
-    }
-
     /// Type with the same series elements swapped across the node (I<->II, III<->IV).
     pub fn series_twin(self) -> SdofType {
         match self {
@@ -44,24 +32,7 @@ impl SdofType {
     }
 }
 
-impl fmt::Display for SdofType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for SdofType {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s.to_ascii_uppercase().as_str() {
-            "I" | "1" => Ok(SdofType::I),
-            "II" | "2" => Ok(SdofType::II),
-            "III" | "3" => Ok(SdofType::III),
-            "IV" | "4" => Ok(SdofType::IV),
-            _ => Err(ChoiceError::new("SDOF type", s, &["I", "II", "III", "IV"])),
-        }
-    }
-}
+crate::named_choice!(SdofType, "SDOF type", { I => "I" | "1", II => "II" | "2", III => "III" | "3", IV => "IV" | "4" });
 
 /// SDOF parameters. Defaults: the study's values, with `m` and `b` assumed (model section 7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

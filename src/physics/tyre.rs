@@ -9,10 +9,7 @@
 //! share, docs/model.md section 8). While a wheel is off the road it is pulled down by its
 //! weight and the suspension's static preload, `F_static` together.
 
-use crate::validation::ChoiceError;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
 
 /// How the tyre meets the road.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -26,33 +23,7 @@ pub enum TyreContact {
     Unilateral,
 }
 
-impl TyreContact {
-    pub const NAMES: [&'static str; 2] = ["linear", "unilateral"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            TyreContact::Linear => "linear",
-            TyreContact::Unilateral => "unilateral",
-        }
-    }
-}
-
-impl fmt::Display for TyreContact {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for TyreContact {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s.to_ascii_lowercase().as_str() {
-            "linear" => Ok(TyreContact::Linear),
-            "unilateral" => Ok(TyreContact::Unilateral),
-            _ => Err(ChoiceError::new("tyre.contact", s, &TyreContact::NAMES)),
-        }
-    }
-}
+crate::named_choice!(TyreContact, "tyre.contact", { Linear => "linear", Unilateral => "unilateral" });
 
 /// The tyre term `Ft` of the wheel equation for a tyre spring force `kt (zu - zr)` and the
 /// largest value the contact allows (`F_static`, or infinity for the linear tyre). Written as a

@@ -5,8 +5,6 @@
 
 use crate::integrate::IntegrationError;
 use crate::sim::{self, RunRms, RunSpec};
-use crate::validation::ChoiceError;
-use std::str::FromStr;
 
 /// The measure of body motion in `L`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -20,15 +18,6 @@ pub enum Measure {
 }
 
 impl Measure {
-    pub const NAMES: [&'static str; 2] = ["rms", "iso2631"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Measure::Rms => "rms",
-            Measure::Iso2631 => "iso2631",
-        }
-    }
-
     /// The runs of a batch, with the ride figures only if this measure needs them.
     pub fn batch(self, specs: &[RunSpec], duration: f64, warmup: f64) -> Vec<Result<RunRms, IntegrationError>> {
         match self {
@@ -46,13 +35,4 @@ impl Measure {
     }
 }
 
-impl FromStr for Measure {
-    type Err = ChoiceError;
-    fn from_str(s: &str) -> Result<Self, ChoiceError> {
-        match s {
-            "rms" => Ok(Measure::Rms),
-            "iso2631" => Ok(Measure::Iso2631),
-            _ => Err(ChoiceError::new("objective", s, &Measure::NAMES)),
-        }
-    }
-}
+crate::named_choice!(Measure, "objective", { Rms => "rms", Iso2631 => "iso2631" });
