@@ -203,8 +203,11 @@ pub struct ComfortAccumulator {
     gate: WarmupGate,
     lf: f64,
     lr: f64,
-    /// bounce (Wk), pitch (We), front corner (Wk), rear corner (Wk)
-    filters: [WeightingFilter; 4],
+    /// Wk of the bounce, We of the pitch, Wk of the pitch. The weightings are linear, so the
+    /// corners' Wk-weighted `zs'' -/+ l phi''` are the same sums of the weighted signals: three
+    /// filters serve the four figures.
+    filters: [WeightingFilter; 3],
+    /// bounce, pitch, front corner, rear corner
     stats: [VibrationStats; 4],
 }
 
@@ -223,7 +226,7 @@ impl ComfortAccumulator {
             gate: WarmupGate::new(&settings.stream),
             lf,
             lr,
-            filters: [wk.clone(), we, wk.clone(), wk],
+            filters: [wk.clone(), we, wk],
             stats: [st.clone(), st.clone(), st.clone(), st],
         })
     }
@@ -237,11 +240,11 @@ impl ComfortAccumulator {
     /// One step of body accelerations: bounce `zs''` (m/s^2) and pitch `phi''` (rad/s^2).
     #[inline]
     pub fn push_accelerations(&mut self, zs_dd: f64, phi_dd: f64) {
-        let raw = [zs_dd, phi_dd, zs_dd - self.lf * phi_dd, zs_dd + self.lr * phi_dd];
-        let counted = self.gate.admit();
-        for ((f, st), x) in self.filters.iter_mut().zip(&mut self.stats).zip(raw) {
-            let a = f.step(x);
-            if counted {
+        let [wk, we, wk_pitch] = &mut self.filters;
+        let (zs_wk, phi_we, phi_wk) = (wk.step(zs_dd), we.step(phi_dd), wk_pitch.step(phi_dd));
+        if self.gate.admit() {
+            let weighted = [zs_wk, phi_we, zs_wk - self.lf * phi_wk, zs_wk + self.lr * phi_wk];
+            for (st, a) in self.stats.iter_mut().zip(weighted) {
                 st.push(a);
             }
         }

@@ -13,7 +13,6 @@
 //! keeps what it needs of its samples (allocated once) and forgets what leaves it.
 
 use crate::validation::{ParamError, Range};
-use std::collections::VecDeque;
 
 /// Steps the accumulators accept, s (the plant's rates, 10 Hz to 20 kHz).
 pub const DT: Range = Range::new(5e-5, 0.1, "s");
@@ -125,12 +124,15 @@ impl SlidingSum {
 }
 
 /// Sums of `K` per-sample values over a span: every sample since the start or [`SpanSums::clear`]
-/// (`window: None`), or the last `n` samples (`Some(n)`: the samples are kept, what leaves is
-/// subtracted, and the sums are rebuilt every `n` pushes so rounding cannot accumulate).
+/// (`window: None`), or the last `n` samples (`Some(n)`: the samples are kept in a ring
+/// allocated once, what leaves is subtracted, and the sums are rebuilt every `n` pushes so
+/// rounding cannot accumulate).
 #[derive(Clone, Debug)]
 pub struct SpanSums<const K: usize> {
     window: Option<usize>,
-    tail: VecDeque<[f64; K]>,
+    /// The window's samples, oldest at `head` once it is full (empty for a period).
+    ring: Vec<[f64; K]>,
+    head: usize,
     sums: [f64; K],
     count: u64,
     since_rebuild: usize,
@@ -138,8 +140,9 @@ pub struct SpanSums<const K: usize> {
 
 impl<const K: usize> SpanSums<K> {
     pub fn new(window: Option<usize>) -> Self {
-        let cap = window.map_or(0, |n| n.max(1) + 1);
-        SpanSums { window: window.map(|n| n.max(1)), tail: VecDeque::with_capacity(cap), sums: [0.0; K], count: 0, since_rebuild: 0 }
+        let window = window.map(|n| n.max(1));
+        let ring = window.map_or_else(Vec::new, Vec::with_capacity);
+        SpanSums { window, ring, head: 0, sums: [0.0; K], count: 0, since_rebuild: 0 }
     }
 
     #[inline]
@@ -151,15 +154,19 @@ impl<const K: usize> SpanSums<K> {
             self.count += 1;
             return;
         };
-        self.tail.push_back(v);
-        if self.tail.len() > n {
-            if let Some(old) = self.tail.pop_front() {
-                for (s, x) in self.sums.iter_mut().zip(old) {
-                    *s -= x;
-                }
+        if self.ring.len() < n {
+            self.ring.push(v);
+        } else {
+            let old = std::mem::replace(&mut self.ring[self.head], v);
+            for (s, x) in self.sums.iter_mut().zip(old) {
+                *s -= x;
+            }
+            self.head += 1;
+            if self.head == n {
+                self.head = 0;
             }
         }
-        self.count = self.tail.len() as u64;
+        self.count = self.ring.len() as u64;
         self.since_rebuild += 1;
         if self.since_rebuild >= n {
             self.rebuild();
@@ -168,12 +175,17 @@ impl<const K: usize> SpanSums<K> {
 
     fn rebuild(&mut self) {
         self.sums = [0.0; K];
-        for v in &self.tail {
+        for v in &self.ring {
             for (s, x) in self.sums.iter_mut().zip(v) {
                 *s += x;
             }
         }
         self.since_rebuild = 0;
+    }
+
+    /// The window's samples, oldest first.
+    fn in_order(&self) -> impl Iterator<Item = &[f64; K]> {
+        self.ring[self.head..].iter().chain(&self.ring[..self.head])
     }
 
     /// The sums over the span.
@@ -192,80 +204,119 @@ impl<const K: usize> SpanSums<K> {
             return;
         }
         let n = n.max(1);
-        self.window = Some(n);
-        while self.tail.len() > n {
-            self.tail.pop_front();
-        }
-        self.tail.reserve(n + 1 - self.tail.len());
-        self.count = self.tail.len() as u64;
+        let skip = self.ring.len().saturating_sub(n);
+        let mut ring = Vec::with_capacity(n);
+        ring.extend(self.in_order().skip(skip).copied());
+        *self = SpanSums { window: Some(n), ring, head: 0, sums: [0.0; K], count: 0, since_rebuild: 0 };
+        self.count = self.ring.len() as u64;
         self.rebuild();
     }
 
     pub fn clear(&mut self) {
-        self.tail.clear();
+        self.ring.clear();
+        self.head = 0;
         self.sums = [0.0; K];
         self.count = 0;
         self.since_rebuild = 0;
     }
 }
 
+/// Pushes per block of [`SlidingMax`]: a read scans at most one partial block of samples and
+/// `n / BLOCK` block maxima.
+const BLOCK: u64 = 64;
+
 /// Largest of the non-negative values pushed over a span (0 before any): since the start or
-/// [`SlidingMax::clear`] (`window: None`), or over the last `n` pushes (`Some(n)`: a monotonic
-/// queue of the candidates, amortised O(1) per push).
+/// [`SlidingMax::clear`] (`window: None`), or over the last `n` pushes (`Some(n)`).
+///
+/// The window keeps its samples and the maximum of each block of [`BLOCK`] pushes: a push is a
+/// store and a comparison, a read (once per published summary, not per step) takes the blocks
+/// wholly inside the window and scans the samples of the one it cuts. A monotonic queue
+/// (amortised O(1) per push) cost the live node 30-40 ns per push and signal; this costs a few.
 #[derive(Clone, Debug)]
 pub struct SlidingMax {
     window: Option<usize>,
-    /// `(push index, value)`, values strictly decreasing from the front.
-    queue: VecDeque<(u64, f64)>,
+    /// The last `n` samples, push `i` at `i % n` (empty for a period).
+    samples: Vec<f64>,
+    /// Maximum of block `b` (pushes `b*BLOCK ..`) at `b % blocks.len()`.
+    blocks: Vec<f64>,
+    /// Pushes so far; pushes before `first` (a clear) are not in the span.
     pushed: u64,
+    first: u64,
+    /// `pushed % n` and `(pushed / BLOCK) % blocks.len()` of the last push, kept as counters
+    /// (a division per push would cost more than the rest).
+    slot: usize,
+    block: usize,
     max: f64,
 }
 
 impl SlidingMax {
     pub fn new(window: Option<usize>) -> Self {
-        // The queue holds a decreasing run of the window; it rarely gets long, and grows
-        // (allocates) only past the longest it has been.
-        let cap = window.map_or(0, |n| n.clamp(1, 64));
-        SlidingMax { window: window.map(|n| n.max(1)), queue: VecDeque::with_capacity(cap), pushed: 0, max: 0.0 }
+        let window = window.map(|n| n.max(1));
+        let (samples, blocks) = match window {
+            // The blocks from the one the window cuts to the one being filled.
+            Some(n) => (vec![0.0; n], vec![0.0; n / BLOCK as usize + 2]),
+            None => (Vec::new(), Vec::new()),
+        };
+        SlidingMax { window, samples, blocks, pushed: 0, first: 0, slot: 0, block: 0, max: 0.0 }
     }
 
     #[inline]
     pub fn push(&mut self, v: f64) {
+        let i = self.pushed;
         self.pushed += 1;
         let Some(n) = self.window else {
             self.max = self.max.max(v);
             return;
         };
-        while self.queue.back().is_some_and(|&(_, b)| b <= v) {
-            self.queue.pop_back();
+        if i > 0 {
+            self.slot += 1;
+            if self.slot == n {
+                self.slot = 0;
+            }
+            if i % BLOCK == 0 {
+                self.block += 1;
+                if self.block == self.blocks.len() {
+                    self.block = 0;
+                }
+            }
         }
-        self.queue.push_back((self.pushed, v));
-        while self.queue.front().is_some_and(|&(i, _)| i + n as u64 <= self.pushed) {
-            self.queue.pop_front();
-        }
+        self.samples[self.slot] = v;
+        let b = &mut self.blocks[self.block];
+        *b = if i % BLOCK == 0 || i == self.first { v } else { b.max(v) };
     }
 
     pub fn get(&self) -> f64 {
-        match self.window {
-            None => self.max,
-            Some(_) => self.queue.front().map_or(0.0, |&(_, v)| v),
+        let Some(n) = self.window else { return self.max };
+        let n64 = n as u64;
+        let lo = self.pushed.saturating_sub(n64).max(self.first);
+        if lo >= self.pushed {
+            return 0.0;
         }
+        // A block's maximum covers its pushes from `first` on. Blocks wholly inside the window:
+        // all of them if it starts at `first`, else those from the first block boundary past
+        // `lo`, with the samples before that boundary scanned.
+        let first_whole = if lo == self.first { lo / BLOCK } else { lo.div_ceil(BLOCK) };
+        let cut_end = (first_whole * BLOCK).clamp(lo, self.pushed);
+        let cut = (lo..cut_end).map(|i| self.samples[(i % n64) as usize]).fold(0.0, f64::max);
+        let m = self.blocks.len() as u64;
+        (first_whole..=(self.pushed - 1) / BLOCK).map(|b| self.blocks[(b % m) as usize]).fold(cut, f64::max)
     }
 
     /// A new window length over the newest pushes (a window only; pushes already forgotten do
     /// not come back when it grows).
     pub fn resize(&mut self, n: usize) {
-        if self.window.is_some() {
-            let n = n.max(1);
-            self.window = Some(n);
-            while self.queue.front().is_some_and(|&(i, _)| i + n as u64 <= self.pushed) {
-                self.queue.pop_front();
-            }
+        if self.window.is_none() {
+            return;
         }
+        let old_n = self.window.unwrap_or(1) as u64;
+        let keep_from = self.pushed.saturating_sub(old_n.min(n.max(1) as u64)).max(self.first);
+        let kept: Vec<f64> = (keep_from..self.pushed).map(|i| self.samples[(i % old_n) as usize]).collect();
+        *self = SlidingMax::new(Some(n));
+        kept.into_iter().for_each(|v| self.push(v));
     }
 
     pub fn clear(&mut self) {
-        self.queue.clear();
+        self.first = self.pushed;
         self.max = 0.0;
     }
 }
@@ -305,6 +356,27 @@ mod tests {
         assert_eq!(e.name, "warmup");
         let e = StreamSettings::sliding(1e-3, 0).validate().unwrap_err();
         assert_eq!(e.name, "window");
+    }
+
+    /// The block scheme of the sliding maximum at window lengths around and across the block
+    /// size, with clears at points that fall inside blocks, against the direct maximum.
+    #[test]
+    fn sliding_max_matches_direct_maximum_across_blocks_and_clears() {
+        let v: Vec<f64> = (0..4000u64).map(|k| ((k as f64 * 0.0137).sin() + 0.3 * (k as f64 * 0.71).sin()).abs() + (k % 13) as f64 * 1e-3).collect();
+        for n in [1usize, 2, 63, 64, 65, 127, 200, 1000, 5000] {
+            let mut m = SlidingMax::new(Some(n));
+            let mut since = 0;
+            for (k, &x) in v.iter().enumerate() {
+                if k % 937 == 500 {
+                    m.clear();
+                    since = k;
+                    assert_eq!(m.get(), 0.0);
+                }
+                m.push(x);
+                let lo = (k + 1).saturating_sub(n).max(since);
+                assert_eq!(m.get(), v[lo..=k].iter().copied().fold(0.0, f64::max), "n {n}, push {k}");
+            }
+        }
     }
 
     /// Both spans against direct sums and maxima of a signal, with a resize in the middle.
