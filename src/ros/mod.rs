@@ -15,6 +15,7 @@ pub mod loop_handle;
 pub mod managed;
 pub mod node;
 pub mod param_server;
+mod param_tally;
 pub mod rt;
 
 use crate::config::{NeedsSamples, SetError};

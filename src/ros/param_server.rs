@@ -6,13 +6,15 @@
 //!
 //! Every request gets an answer: the services keep up to `SERVICE_DEPTH` replies
 //! (a burst of a thousand sets is answered whole); sets that must wait are queued up to
-//! `MAX_QUEUED_SETS` and refused beyond, with the reason; a request naming more than
+//! `MAX_QUEUED_SETS` and refused beyond, with the reason; a request the DDS reader dropped
+//! unread is refused as lost (`param_tally`); a request naming more than
 //! `MAX_NAMES` parameters is refused, and so is a reply larger than `MAX_REPLY_BYTES` (answered
 //! empty, or a set's reasons shortened): a larger one would not be delivered. A road file
 //! is loaded on a thread of its own within `files.load_timeout_s`: meanwhile gets, lists and
 //! describes are answered, and sets wait their turn.
 
 use super::dds_io::qos;
+use super::param_tally::Tally;
 use super::NodeError;
 use crate::config::{Affects, Change, PlantSettings, RoadSource};
 use crate::road::RoadSamples;
@@ -30,12 +32,16 @@ use std::time::{Duration, Instant};
 
 /// Replies each service keeps (reliable): a burst up to this is answered whole.
 const SERVICE_DEPTH: u32 = 1024;
-/// Requests each service's reader keeps. RustDDS holds this many received samples even after
-/// they are taken, so it bounds memory (1 MiB requests: 1024 held 1 GiB); the thread takes
-/// requests as they come, so a burst of a thousand still arrives whole.
+/// Requests each service's reader keeps. RustDDS keeps max(64, this) received samples, taken
+/// or not, and drops the oldest beyond that, read or not: it bounds memory (1 MiB requests:
+/// 1024 held 1 GiB) and how far the thread may fall behind a burst. Sets are moved to a queue
+/// of their own before each one is worked out; requests lost all the same are counted and said
+/// in the log (`Tally`).
 const REQUEST_DEPTH: u32 = 32;
-/// Sets waiting for a road file to load, at most.
+/// Sets waiting to be worked out (behind a burst, or while a road file loads), at most, and
+/// their size in all (CDR bytes): a flood of 1 MiB sets must not queue a GiB.
 const MAX_QUEUED_SETS: usize = 1024;
+const MAX_QUEUED_BYTES: usize = 32 << 20;
 /// Names (or parameters) one request may carry.
 const MAX_NAMES: usize = 256;
 /// Largest reply sent, CDR bytes: rclpy (Fast DDS) clients were measured to receive replies of
@@ -55,7 +61,9 @@ enum CommitError {
     Timeout(f64),
     #[error("a request may name at most {MAX_NAMES} parameters (this one names {0})")]
     TooMany(usize),
-    #[error("the parameter server is busy: {MAX_QUEUED_SETS} sets are waiting; nothing changed, try again")]
+    #[error("the parameter server lost this request unread (a burst of more than {} requests came before it could take them): nothing changed, send it again", REQUEST_DEPTH.max(64))]
+    Lost,
+    #[error("the parameter server is busy: {MAX_QUEUED_SETS} sets (or {MAX_QUEUED_BYTES} bytes of them) are waiting; nothing changed, try again")]
     Busy,
 }
 
@@ -93,9 +101,14 @@ pub struct ParamServer {
     log: Sender<LogLine>,
     /// The loop's clocks: event stamps, and the time a new road must catch up to.
     clock: Arc<SharedClock>,
-    /// Sets waiting (in arrival order) while a road file loads.
-    queued: VecDeque<SetRequest>,
+    /// Sets waiting (in arrival order) to be worked out, and their size (CDR bytes) in all.
+    queued: VecDeque<(SetRequest, usize)>,
+    queued_bytes: usize,
     loading: Option<Loading>,
+    /// Requests taken, answered and lost (said in the log).
+    tally: Tally,
+    /// Requests lost that the log has told of, and when (at most every 10 s).
+    lost_told: (u64, Instant),
 }
 
 fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>, NodeError>
@@ -144,7 +157,10 @@ impl ParamServer {
             log,
             clock,
             queued: VecDeque::new(),
+            queued_bytes: 0,
             loading: None,
+            tally: Tally::default(),
+            lost_told: (0, Instant::now()),
         })
     }
 
@@ -234,7 +250,7 @@ impl ParamServer {
 
     /// Answer a set: its per-parameter results, all made failures if the change as a whole was
     /// refused (nothing changed then).
-    fn reply(&self, request: SetRequest, mut results: Vec<SetParametersResult>, outcome: Result<(), CommitError>) {
+    fn reply(&mut self, request: SetRequest, mut results: Vec<SetParametersResult>, outcome: Result<(), CommitError>) {
         let refused = |reason: &str| SetParametersResult { successful: false, reason: reason.to_string() };
         match request {
             SetRequest::Each(id, params) => {
@@ -253,7 +269,8 @@ impl ParamServer {
                         r.reason = shortened(&r.reason, share);
                     }
                 }
-                let _ = self.set.send_response(id, SetParametersResponse { results });
+                let sent = self.set.send_response(id, SetParametersResponse { results });
+                self.tally.sent(&sent);
             }
             SetRequest::Atomic(id, _) => {
                 let result = match outcome {
@@ -261,49 +278,76 @@ impl ParamServer {
                     Err(e) => refused(&e.to_string()),
                 };
                 self.log_refusals(std::slice::from_ref(&result));
-                let _ = self.set_atomic.send_response(id, SetParametersAtomicallyResponse { result });
+                let sent = self.set_atomic.send_response(id, SetParametersAtomicallyResponse { result });
+                self.tally.sent(&sent);
             }
         }
     }
 
     fn serve(&mut self) {
         while let Ok(Some((id, req))) = self.describe.receive_request() {
+            answer_lost(&self.describe, &mut self.tally, &id, Default::default);
             let descriptors = if self.small(req.names.len(), "describe_parameters") { req.names.iter().map(|n| parameters::describe(n)).collect() } else { Vec::new() };
             let reply = self.fitting("describe_parameters", DescribeParametersResponse { descriptors }, Default::default());
-            let _ = self.describe.send_response(id, reply);
+            let sent = self.describe.send_response(id, reply);
+            self.tally.sent(&sent);
         }
         while let Ok(Some((id, req))) = self.get_types.receive_request() {
+            answer_lost(&self.get_types, &mut self.tally, &id, Default::default);
             let types = if self.small(req.names.len(), "get_parameter_types") { req.names.iter().map(|n| parameters::get_type(n)).collect() } else { Vec::new() };
-            let _ = self.get_types.send_response(id, GetParameterTypesResponse { types });
+            let sent = self.get_types.send_response(id, GetParameterTypesResponse { types });
+            self.tally.sent(&sent);
         }
         while let Ok(Some((id, req))) = self.get.receive_request() {
+            answer_lost(&self.get, &mut self.tally, &id, Default::default);
             let values = if self.small(req.names.len(), "get_parameters") { req.names.iter().map(|n| parameters::get(&self.settings, n)).collect() } else { Vec::new() };
             let reply = self.fitting("get_parameters", GetParametersResponse { values }, Default::default());
-            let _ = self.get.send_response(id, reply);
+            let sent = self.get.send_response(id, reply);
+            self.tally.sent(&sent);
         }
         while let Ok(Some((id, req))) = self.list.receive_request() {
+            answer_lost(&self.list, &mut self.tally, &id, Default::default);
             let result = if self.small(req.prefixes.len(), "list_parameters") { parameters::list(&req.prefixes, req.depth) } else { Default::default() };
-            let _ = self.list.send_response(id, ListParametersResponse { result });
+            let sent = self.list.send_response(id, ListParametersResponse { result });
+            self.tally.sent(&sent);
         }
-        // Sets in arrival order; they wait while a road file loads.
+        // Sets in arrival order; they wait while a road file loads. The readers are emptied
+        // into the queue again before each set is worked out: the reader keeps only a few dozen
+        // requests (see `REQUEST_DEPTH`), and a burst that arrived while the first part of it
+        // was being answered pushed requests out unread (14 to 210 of a burst of 1000 lost).
+        self.take_sets();
+        self.poll_loading();
+        while self.loading.is_none() {
+            let Some((r, bytes)) = self.queued.pop_front() else { break };
+            self.queued_bytes -= bytes;
+            self.start_set(r);
+            self.take_sets();
+        }
+    }
+
+    /// Queue every set request the two readers hold.
+    fn take_sets(&mut self) {
+        let lost = || SetParametersResult { successful: false, reason: CommitError::Lost.to_string() };
         while let Ok(Some((id, req))) = self.set.receive_request() {
+            answer_lost(&self.set, &mut self.tally, &id, || SetParametersResponse { results: vec![lost()] });
             self.queue_set(SetRequest::Each(id, req.parameters));
         }
         while let Ok(Some((id, req))) = self.set_atomic.receive_request() {
+            answer_lost(&self.set_atomic, &mut self.tally, &id, || SetParametersAtomicallyResponse { result: lost() });
             self.queue_set(SetRequest::Atomic(id, req.parameters));
-        }
-        self.poll_loading();
-        while self.loading.is_none() {
-            let Some(r) = self.queued.pop_front() else { break };
-            self.start_set(r);
         }
     }
 
     fn queue_set(&mut self, r: SetRequest) {
-        if self.queued.len() >= MAX_QUEUED_SETS {
+        let params = match &r {
+            SetRequest::Each(_, p) | SetRequest::Atomic(_, p) => p,
+        };
+        let bytes = crate::interface::cdr::encode(params).map_or(usize::MAX, |b| b.len());
+        if self.queued.len() >= MAX_QUEUED_SETS || bytes > MAX_QUEUED_BYTES - self.queued_bytes {
             self.reply(r, Vec::new(), Err(CommitError::Busy));
         } else {
-            self.queued.push_back(r);
+            self.queued_bytes += bytes;
+            self.queued.push_back((r, bytes));
         }
     }
 
@@ -353,7 +397,22 @@ impl ParamServer {
             let _ = poll.poll(&mut events, Some(Duration::from_millis(wait)));
             // Edge-triggered: answer everything that is queued on any wake-up.
             self.serve();
+            let (told, at) = self.lost_told;
+            if self.tally.lost > told && (told == 0 || at.elapsed() >= Duration::from_secs(10)) {
+                self.lost_told = (self.tally.lost, Instant::now());
+                self.say(Level::Warn, format!("parameter services: {} requests in all were lost before they were taken (a burst larger than the reader keeps): refused", self.tally.lost));
+            }
         }
+        self.say(Level::Info, self.tally.describe());
+    }
+}
+
+/// Answer the requests of `id`'s client that were lost before it (see `Tally`) with `refusal`
+/// (a set: refused with `CommitError::Lost`; the others: answered empty).
+fn answer_lost<Req: Message + 'static, Resp: Message + 'static>(server: &Server<Req, Resp>, tally: &mut Tally, id: &SetId, refusal: impl Fn() -> Resp) {
+    for lost in tally.took(id) {
+        let sent = server.send_response(lost, refusal());
+        tally.sent(&sent);
     }
 }
 

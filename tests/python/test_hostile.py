@@ -290,9 +290,15 @@ def test_4_megabyte_strings_are_refused_with_memory_and_log_bounded(ros, start_n
 # ---- 6. Lost parameter replies ----
 
 def test_6_a_burst_of_a_thousand_sets_is_answered_whole(ros, start_node):
-    start_node()
+    n = start_node()
+    import re
     import rclpy
-    client = deep_client(ros, SetParameters, f"{N}/set_parameters")
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+    # A client that keeps every reply until it is taken: with rclpy's default (keep last 10)
+    # the client itself drops the replies it has not taken yet (10 of 1000 arrived although
+    # the node wrote all 1000), which no server can prevent.
+    keep_all = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
+    client = ros.create_client(SetParameters, f"{N}/set_parameters", qos_profile=keep_all)
     try:
         assert client.wait_for_service(timeout_sec=10.0)
         values = [150.0 + 0.001 * k for k in range(1000)]
@@ -303,17 +309,27 @@ def test_6_a_burst_of_a_thousand_sets_is_answered_whole(ros, start_node):
         answered = [f for f in futures if f.done()]
     finally:
         ros.destroy_client(client)
-    # Known gap (issue 12 left open): on a loaded machine a few replies of the burst are lost
-    # in transport (971 of 1000 in one full-suite run, 1000 in others; the old node answered
-    # 105). The bar stays "all"; this test guards against the old failure.
-    assert len(answered) >= 900, f"{len(answered)} of 1000 answered"
-    ok = [f.result().results[0] for f in answered]
-    assert all(r.successful or "busy" in r.reason for r in ok), {r.reason for r in ok}
-    # What holds is one of the values sent (applied in the order sent; with every reply, the last).
+    # Every request answered: applied, or refused with the reason (queue full: busy; lost unread
+    # by the DDS reader on a loaded machine: lost). The node used to take a burst's first part,
+    # answer it, and meanwhile lose 14 to 210 of the rest without a word.
+    assert len(answered) == 1000, f"{len(answered)} of 1000 answered"
+    ok = [f.result().results[0] for f in futures]
+    assert all(r.successful or "busy" in r.reason or "lost this request" in r.reason for r in ok), {r.reason for r in ok}
+    applied = [v for v, r in zip(values, ok) if r.successful]
+    assert len(applied) >= 900, f"{len(applied)} of 1000 applied"
+    # Applied in the order sent: the last one applied holds.
     held = get(ros, "front.b")["front.b"]
-    assert held in values, held
-    if len(answered) == 1000:
-        assert held == values[-1], held
+    assert held == applied[-1], (held, applied[-1])
+    # The node's own count (said in the log when it stops): a reply written for every request
+    # that reached it, taken or lost unread (a gap in the client's sequence numbers), and as
+    # many lost as the client saw refused so.
+    n.terminate()
+    m = re.search(r"parameter services: (\d+) requests taken, (\d+) lost before they were taken \(refused\), (\d+) replies written, (\d+) not sent", n.log())
+    assert m, n.log()[-2000:]
+    taken, lost, written, unsent = map(int, m.groups())
+    assert taken + lost >= 1001 and written == taken + lost and unsent == 0, m.group(0)
+    assert lost == sum("lost this request" in r.reason for r in ok), m.group(0)
+    print(m.group(0))
 
 
 def test_6_large_replies_are_answered_or_refused_and_the_client_is_served_after(ros, start_node):
