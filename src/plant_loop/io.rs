@@ -61,6 +61,9 @@ pub trait Transport {
     fn take_actuator(&mut self) -> Option<ActuatorForce> {
         None
     }
+    /// The loop's pace says whether anything is late: `true` (as fast as possible, lockstep)
+    /// lets a transport whose writes can wait for a slow reader wait; `false` (paced): drop.
+    fn set_lossless(&mut self, _lossless: bool) {}
     /// Subscribers of the State now, if the transport knows (a lockstep period sends its State
     /// again when one more came while it waits). Default: unknown.
     fn state_readers(&mut self) -> Option<usize> {

@@ -269,9 +269,11 @@ impl<T: Transport> PlantLoop<T> {
     fn set_pace(&mut self, pace: Pace) {
         if self.pace != pace {
             self.pace = pace;
+            let lossless = matches!(pace, Pace::Fast | Pace::Lockstep);
             if let Some(t) = &mut self.tap {
-                t.set_lossless(matches!(pace, Pace::Fast | Pace::Lockstep));
+                t.set_lossless(lossless);
             }
+            self.transport.set_lossless(lossless);
         }
     }
 

@@ -67,9 +67,12 @@ pub struct DdsIo {
     /// The waiter saw an input since the loop last looked.
     input_signalled: bool,
     listeners: Listeners,
-    /// Writes wait for room until written or this is set (lockstep); `None`: a full window
-    /// drops the sample.
+    /// Writes wait for room until written or this is set (lockstep, sim time as fast as
+    /// possible); `None`: a full window drops the sample.
     wait_until: Option<Arc<AtomicBool>>,
+    /// The loop is where nothing is late (the pace is as fast as possible, or lockstep): only
+    /// then are the writes of `wait_until` waited out.
+    lossless: bool,
     /// Samples taken that could not be decoded, since the loop last asked.
     undecodable: Undecodable,
 }
@@ -117,7 +120,14 @@ impl DdsIo {
             listeners: Listeners::everyone(),
             undecodable: Undecodable::default(),
             wait_until: None,
+            lossless: true,
         }
+    }
+
+    /// The flag writes wait on: set while they may wait ([`DdsIo::writes_wait`], and the loop
+    /// is lossless).
+    fn waiting(&self) -> Option<&AtomicBool> {
+        self.wait_until.as_deref().filter(|_| self.lossless)
     }
 
     /// Skip writes to topics nobody subscribes, as the graph watcher sees them.
@@ -156,6 +166,25 @@ impl DdsIo {
     pub fn nudger(&mut self) -> Option<Nudge> {
         let waker = self.waiter.as_mut()?.waker().ok()?;
         Some(Arc::new(move || drop(waker.wake())))
+    }
+
+    /// Before the writers go (the loop ended), give the samples written last the time to be
+    /// acknowledged: a dropped RustDDS writer leaves at once, and whatever its readers had not
+    /// acknowledged yet is lost to them (the last ~3 % of a fast 20 s run here). Only where
+    /// writes wait (lossless) and someone listens; ros2-client does not expose the writer's
+    /// wait for acknowledgments, so this waits a bounded `LINGER` (the unacknowledged samples
+    /// are at most one send window: milliseconds on one host).
+    pub fn linger(&mut self) {
+        const LINGER: std::time::Duration = std::time::Duration::from_millis(500);
+        if self.wait_until.is_none() {
+            return;
+        }
+        self.listeners.next_check_ns = 0;
+        self.refresh_listeners();
+        let l = &self.listeners;
+        if l.metrics || l.state || l.clock || l.diagnostics {
+            std::thread::sleep(LINGER);
+        }
     }
 
     /// Writes wait for room instead of dropping (lockstep), until `stop` is set.
@@ -220,22 +249,27 @@ impl Transport for DdsIo {
         }
     }
     fn publish_metrics(&mut self, m: Metrics) -> Result<(), PublishFailed> {
-        write(&self.metrics, self.listeners.metrics, m, self.wait_until.as_deref())
+        write(&self.metrics, self.listeners.metrics, m, self.waiting())
     }
     fn publish_state(&mut self, s: State) -> Result<(), PublishFailed> {
         // Every publication starts with the state: the place to re-read who listens.
         self.refresh_listeners();
-        write(&self.state, self.listeners.state, s, self.wait_until.as_deref())
+        write(&self.state, self.listeners.state, s, self.waiting())
     }
     fn publish_clock(&mut self, t: Time) -> Result<(), PublishFailed> {
         match &self.clock {
-            Some(c) => write(c, self.listeners.clock, Clock { clock: t }, self.wait_until.as_deref()),
+            Some(c) => write(c, self.listeners.clock, Clock { clock: t }, self.waiting()),
             None => Ok(()),
         }
     }
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), PublishFailed> {
         self.refresh_listeners();
-        write(&self.diagnostics, self.listeners.diagnostics, d.clone(), self.wait_until.as_deref())
+        write(&self.diagnostics, self.listeners.diagnostics, d.clone(), self.waiting())
+    }
+    fn set_lossless(&mut self, lossless: bool) {
+        // Paced after a change of real_time_factor: a full window drops the sample again (a
+        // writer made to wait still blocks up to its QoS's 100 ms once before it does).
+        self.lossless = lossless;
     }
     fn state_readers(&mut self) -> Option<usize> {
         let n = self.listeners.matches.as_ref().map(|m| m.count(self.state.guid()));

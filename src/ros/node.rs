@@ -96,7 +96,12 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     let t_act = topic(&node, &names.actuator_force, types::ACTUATOR_FORCE)?;
     let t_diag = topic(&node, &names.diagnostics, types::DIAGNOSTIC_ARRAY)?;
     let lockstep = settings.sync.mode == SyncMode::Lockstep;
-    let lq = || if lockstep { dds_io::lockstep_qos() } else { dds_io::loop_qos() };
+    // Nothing is late in lockstep, nor in sim time as fast as possible: there a reliable
+    // reader's full window is waited out (every message arrives), elsewhere it drops the sample.
+    // Chosen at start (the QoS is the writers'); `DdsIo::set_lossless` follows later changes of
+    // real_time_factor (see docs/ros_node.md, "Sim time").
+    let lossless = lockstep || (settings.sim_time && settings.real_time_factor == 0.0);
+    let lq = || if lossless { dds_io::lockstep_qos() } else { dds_io::loop_qos() };
     let mut io = DdsIo::new(
         node.create_publisher(&t_metrics, Some(lq())).map_err(pe)?,
         node.create_publisher(&t_state, Some(lq())).map_err(pe)?,
@@ -110,7 +115,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     );
     let wake_error = io.wake_on_inputs().err();
     let nudge = io.nudger();
-    if lockstep {
+    if lossless {
         io.writes_wait(Arc::clone(&stop));
     }
 
@@ -170,7 +175,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
                 let _ = rt_log.send(LogLine { level: if o.applied { Level::Info } else { Level::Warn }, text: o.text });
             }
             drop(rt_log);
-            plant.run(&retune_rx, &loop_stop)
+            let stats = plant.run(&retune_rx, &loop_stop);
+            plant.transport_mut().linger();
+            stats
         })
         .map_err(|cause| NodeError::Io { what: "cannot start the plant loop thread", cause })?;
     drop(log_tx);

@@ -1,0 +1,60 @@
+"""Sim time as fast as possible (real_time_factor 0) loses nothing: a reliable rclpy subscriber
+of the State gets every one, and the node reports no failed write (issue 15).
+
+The node runs managed (lifecycle:=true) so that it takes its first step only once the
+subscriber is matched: as fast as possible, the steps of the first discovery round trip would
+otherwise go out before anyone listened (skipped, not failed: no reader, no write).
+"""
+
+import json
+
+from conftest import call, spin_for, stamp_s
+
+SIM_S = 20.0
+PUBLISH_HZ = 100.0  # the default publish_rate_hz
+
+
+def _change(ros, label):
+    from lifecycle_msgs.srv import ChangeState
+    req = ChangeState.Request()
+    req.transition.label = label
+    return call(ros, ChangeState, "/half_car/change_state", req).success
+
+
+def _summary(log):
+    lines = [l for l in log.splitlines() if l.startswith("half_car_node summary: ")]
+    assert lines, f"no summary from the node:\n{log[-2000:]}"
+    return json.loads(lines[-1].split(": ", 1)[1])
+
+
+def test_every_state_arrives_at_real_time_factor_0(ros, start_node, tmp_path):
+    from half_car_msgs.msg import State
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+    node = start_node("-p", "lifecycle:=true", "-p", "sim_time:=true", "-p", "real_time_factor:=0.0",
+                      "-p", f"stop_after_s:={SIM_S}")
+    # Reliable, and keep-all: a keep-last reader drops its own oldest samples when its
+    # callbacks fall behind, whatever the writer does (DDS reader history, not the wire).
+    stamps = []
+    sub = ros.create_subscription(State, "/half_car/state", lambda m: stamps.append(m.header.stamp),
+                                  QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL))
+    try:
+        assert _change(ros, "configure")
+        # Matched both ways: the probe sees the node's writer; a second more lets the node's
+        # graph watcher see the probe's reader (its SEDP announcement goes out at the same time).
+        assert spin_for(ros, 15.0, lambda: sub.get_publisher_count() > 0), "the State writer never matched"
+        spin_for(ros, 1.0)
+        assert _change(ros, "activate")
+        expected = round(SIM_S * PUBLISH_HZ)
+        spin_for(ros, 120.0, lambda: len(stamps) >= expected or node.proc.poll() is not None)
+        assert node.proc.wait(timeout=60) == 0, node.log()
+        spin_for(ros, 1.0)  # anything still in flight
+    finally:
+        ros.destroy_subscription(sub)
+    summary = _summary(node.log())
+    assert summary["sim_time_s"] >= SIM_S - 1e-9, summary
+    assert summary["publish_errors"] == 0, f"failed writes: {summary}"
+    ts = [round(stamp_s(s) * PUBLISH_HZ) for s in stamps]
+    assert len(ts) == expected, f"{len(ts)} of {expected} States arrived (first {ts[:3]}, last {ts[-3:]})"
+    missing = sorted(set(range(1, expected + 1)) - set(ts))
+    assert not missing, f"{len(missing)} stamps missing, first {[k / PUBLISH_HZ for k in missing[:5]]} s"
+    assert ts == list(range(1, expected + 1)), "States out of order or repeated"
