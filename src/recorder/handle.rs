@@ -2,13 +2,12 @@
 
 use super::options::{RecorderOptions, Topic};
 use super::schema;
-use super::writer::{create_file, writer_thread, Cmd, CreateError, Shared};
+use super::queue::{Push, Pushed, Queue};
+use super::writer::{create_file, writer_thread, CreateError, Shared};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
-use std::sync::mpsc::{self, Sender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::Duration;
 
 /// Why a recorder could not start (file errors come later, in [`RecorderStatus::error`]).
 #[derive(Debug, thiserror::Error)]
@@ -51,8 +50,7 @@ pub struct RecordingTotals {
 
 /// The recorder: a queue in front of a writer thread that owns the MCAP file.
 pub struct Recorder {
-    tx: Sender<Cmd>,
-    queue: usize,
+    queue: Arc<Queue>,
     wait_when_full: bool,
     shared: Arc<Shared>,
     thread: Option<JoinHandle<Vec<u64>>>,
@@ -70,10 +68,10 @@ impl Recorder {
             .iter()
             .map(|t| schema::ros2msg_schema(t.type_name))
             .collect::<Result<Vec<_>, _>>()?;
-        // An unbounded channel with the bound kept by `pending`, so that rare messages that
-        // must not be lost (parameter events) can always get in.
-        let (tx, rx) = mpsc::channel();
-        let (queue, wait_when_full) = (opts.queue.max(1), opts.wait_when_full);
+        // Bounded by `opts.queue` messages, except for rare ones that must not be lost
+        // (parameter events), which always get in.
+        let queue = Arc::new(Queue::new(opts.queue));
+        let wait_when_full = opts.wait_when_full;
         let shared = Arc::new(Shared::default());
         let mut opts = opts;
         let mut file = create_file(&opts.path);
@@ -93,13 +91,12 @@ impl Recorder {
             Err(CreateError::Exists) => return Err(RecorderError::Exists(opts.path.display().to_string())),
             Err(CreateError::Other(e)) => Err(e),
         };
-        let (sh, tp, path) = (shared.clone(), topics.clone(), opts.path.clone());
+        let (sh, tp, path, q) = (shared.clone(), topics.clone(), opts.path.clone(), Arc::clone(&queue));
         let thread = std::thread::Builder::new()
             .name("mcap-recorder".into())
-            .spawn(move || writer_thread(&opts, file, &tp, &schemas, rx, &sh))
+            .spawn(move || writer_thread(&opts, file, &tp, &schemas, &q, &sh))
             .map_err(RecorderError::Thread)?;
         Ok(Recorder {
-            tx,
             queue,
             wait_when_full,
             shared,
@@ -133,17 +130,13 @@ impl Recorder {
 
     /// [`Recorder::record`], waiting for room when the queue is full if `wait` (else dropping).
     pub fn record_with(&self, ch: ChannelId, log_time: u64, pub_time: u64, data: Vec<u8>, wait: bool) -> bool {
-        if self.shared.pending.load(Ordering::Acquire) >= self.queue {
-            if !wait {
-                self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
-                return false;
-            }
-            while self.shared.pending.load(Ordering::Acquire) >= self.queue && !self.shared.failed()
-            {
-                std::thread::sleep(Duration::from_micros(50));
-            }
-        }
-        self.record_always(ch, log_time, pub_time, data)
+        self.record_bytes(ch, log_time, pub_time, &data, wait)
+    }
+
+    /// [`Recorder::record_with`] for borrowed bytes: they are copied into the queue's buffer,
+    /// so a caller that owns them keeps (and reuses or frees) them on its own thread.
+    pub fn record_bytes(&self, ch: ChannelId, log_time: u64, pub_time: u64, data: &[u8], wait: bool) -> bool {
+        self.push(ch, log_time, pub_time, data, if wait { Push::WaitIfFull } else { Push::DropIfFull })
     }
 
     /// Queue a rare message that must not be lost (a parameter event) past the queue bound.
@@ -155,27 +148,25 @@ impl Recorder {
         pub_time: u64,
         data: Vec<u8>,
     ) -> bool {
-        let (channel, publish_time) = (ch, pub_time);
-        if channel.0 >= self.topics.len() || self.shared.failed() {
+        self.push(ch, log_time, pub_time, &data, Push::Always)
+    }
+
+    fn push(&self, ch: ChannelId, log_time: u64, pub_time: u64, data: &[u8], how: Push) -> bool {
+        if ch.0 >= self.topics.len() || self.shared.failed() {
             self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
             return false;
         }
-        self.shared.pending.fetch_add(1, Ordering::AcqRel);
-        if self
-            .tx
-            .send(Cmd::Msg {
-                channel: channel.0,
-                log_time,
-                publish_time,
-                data,
-            })
-            .is_err()
-        {
-            self.shared.pending.fetch_sub(1, Ordering::AcqRel);
-            self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-            return false;
+        match self.queue.push(ch.0, log_time, pub_time, data, how) {
+            Pushed::Queued => true,
+            Pushed::Full => {
+                self.shared.dropped_full.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+            Pushed::Gone => {
+                self.shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                false
+            }
         }
-        true
     }
 
     /// Encode `msg` as CDR and queue it ([`Recorder::record`]).
@@ -232,8 +223,8 @@ impl Recorder {
     }
 
     fn stop(&mut self) -> RecordingTotals {
-        // A blocking send: Finish must get in behind whatever is queued.
-        let _ = self.tx.send(Cmd::Finish);
+        // The writer takes whatever is queued, then finishes the file.
+        self.queue.close();
         let counts = self
             .thread
             .take()

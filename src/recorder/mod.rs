@@ -20,6 +20,7 @@
 pub mod handle;
 mod mcap_records;
 mod mcap_stream;
+mod queue;
 pub mod metadata;
 pub mod options;
 pub mod paths;

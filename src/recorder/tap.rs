@@ -36,6 +36,9 @@ pub fn finish(rec: Arc<Recorder>) -> Finished {
 /// Feeds the recorder from the loop: looks the topic up among the registered channels.
 pub struct RecorderTap {
     rec: Arc<Recorder>,
+    /// Topic names seen so far and their channels, found by pointer (the loop's names are
+    /// shared `Arc<str>`s): no string comparison per message.
+    known: Vec<(Arc<str>, ChannelId)>,
     unknown: u64,
     /// Wait for room when the queue is full (the loop says when: nothing is late).
     lossless: bool,
@@ -45,11 +48,18 @@ impl RecorderTap {
     /// A tap that starts lossless (a plant driven step by step); the node's loop makes it drop
     /// (and report) instead while it is paced.
     pub fn new(rec: Arc<Recorder>) -> Self {
-        RecorderTap { rec, unknown: 0, lossless: true }
+        RecorderTap { rec, known: Vec::new(), unknown: 0, lossless: true }
     }
 
-    fn channel(&self, topic: &str) -> Option<ChannelId> {
-        self.rec.channel(topic)
+    fn channel(&mut self, topic: &Arc<str>) -> Option<ChannelId> {
+        if let Some((_, ch)) = self.known.iter().find(|(t, _)| Arc::ptr_eq(t, topic)) {
+            return Some(*ch);
+        }
+        let ch = self.rec.channel(topic)?;
+        if self.known.len() < 64 {
+            self.known.push((Arc::clone(topic), ch));
+        }
+        Some(ch)
     }
 }
 
@@ -63,7 +73,8 @@ impl Tap for RecorderTap {
             // Rare, and the analysis needs every one: past the queue bound.
             self.rec.record_always(ch, m.log_time_ns, m.publish_time_ns, m.cdr);
         } else {
-            self.rec.record_with(ch, m.log_time_ns, m.publish_time_ns, m.cdr, self.lossless);
+            // Copied into the queue: the loop's buffer is freed here, on the loop's thread.
+            self.rec.record_bytes(ch, m.log_time_ns, m.publish_time_ns, &m.cdr, self.lossless);
         }
     }
     fn set_lossless(&mut self, lossless: bool) {

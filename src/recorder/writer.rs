@@ -4,25 +4,25 @@
 
 use super::metadata;
 use super::options::{RecorderOptions, Topic};
+use super::queue::Queue;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::{self, TryRecvError};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// What the caller and the writer thread share: the queue bound, counters and the error.
+/// What the caller and the writer thread share: counters and the error.
 #[derive(Default)]
 pub(super) struct Shared {
-    /// Messages queued and not yet taken by the writer (the queue bound is on this).
-    pub(super) pending: AtomicUsize,
     pub(super) written: AtomicU64,
     pub(super) dropped_full: AtomicU64,
     pub(super) dropped_failed: AtomicU64,
     pub(super) flushes: AtomicU64,
     pub(super) error: Mutex<Option<String>>,
+    /// `error` is set (read for every message: no lock).
+    has_error: AtomicBool,
 }
 
 impl Shared {
@@ -31,20 +31,11 @@ impl Shared {
         if e.is_none() {
             *e = Some(what);
         }
+        self.has_error.store(true, Ordering::Release);
     }
     pub(super) fn failed(&self) -> bool {
-        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
+        self.has_error.load(Ordering::Acquire)
     }
-}
-
-pub(super) enum Cmd {
-    Msg {
-        channel: usize,
-        log_time: u64,
-        publish_time: u64,
-        data: Vec<u8>,
-    },
-    Finish,
 }
 
 /// The file under the MCAP writer (fail-safe: see below). The first I/O error puts the recorder in its error state;
@@ -170,7 +161,9 @@ fn open(
         .profile("ros2")
         .library(concat!("half_car ", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
-        .compression_level(opts.zstd_level)
+        // The crate takes the level as u32 and hands it to zstd as i32 (`as i32`): a negative
+        // (fast) level goes through this cast unchanged.
+        .compression_level(opts.zstd_level as u32)
         // Compress on this (low-priority) thread: the crate's default starts a zstd worker per
         // core, and their bursts at each chunk flush took both cores from the plant loop.
         .compression_threads(0)
@@ -204,10 +197,20 @@ fn io_error(path: &Path, e: mcap::McapError) -> String {
     format!("cannot write recording {}: {e}", path.display())
 }
 
-/// How often the writer thread looks at the queue when it is empty. Each look is a wake-up
-/// (the producer never wakes it: it only queues); 20 ms is 200 messages at the node's 1 kHz
-/// publishing and 4000 as fast as possible, far below the queue bound.
+/// How long the writer sleeps when nothing is queued and no flush is due, at most: a paced
+/// loop never wakes it (it writes what came each period); one as fast as possible does once
+/// enough is queued (`queue`).
 const POLL: Duration = Duration::from_millis(20);
+
+/// Tells the callers when the writer thread ends, however it ends (a panic too): nobody waits
+/// for room any more.
+struct GoneOnDrop<'a>(&'a Queue);
+
+impl Drop for GoneOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.writer_gone();
+    }
+}
 
 /// The writer thread. Returns the message count per topic.
 pub(super) fn writer_thread(
@@ -215,13 +218,11 @@ pub(super) fn writer_thread(
     file: Result<File, String>,
     topics: &[Topic],
     schemas: &[String],
-    rx: mpsc::Receiver<Cmd>,
+    queue: &Queue,
     shared: &Arc<Shared>,
 ) -> Vec<u64> {
-    // Below the plant loop and DDS: nice 10 for this thread (Linux per-thread nice). The queue
-    // absorbs the delay; a loop waiting for a CPU would not.
-    // SAFETY: setpriority on this thread's own id; a failure leaves the default priority.
-    unsafe { libc::setpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t, 10) };
+    let _gone = GoneOnDrop(queue);
+    let mut niced = false;
     let mut counts = vec![0u64; topics.len()];
     let mut opened = match file.and_then(|f| open(opts, f, topics, schemas, shared)) {
         Ok(w) => Some(w),
@@ -233,49 +234,43 @@ pub(super) fn writer_thread(
     let (mut first, mut last) = (u64::MAX, 0u64);
     let mut next_flush = Instant::now() + opts.flush_period;
     let mut dirty = false;
+    let mut taken = Vec::new();
     loop {
-        // Once the file failed, stop writing (the sink discards whatever the writer still has).
-        if shared.failed() {
-            opened = None;
+        let wait = next_flush.saturating_duration_since(Instant::now()).min(POLL);
+        let took = queue.take(&mut taken, wait);
+        if took.paced && !niced {
+            // A paced loop records: below it and DDS, nice 10 for this thread (Linux per-thread
+            // nice); the queue absorbs the delay, a loop waiting for a CPU would not. Not
+            // before: a lossless caller waits for this thread, and at nice 10 on a busy machine
+            // it waited for the other processes as well (one way: an unprivileged thread
+            // cannot come back to nice 0).
+            // SAFETY: setpriority on this thread's own id; a failure leaves the priority as is.
+            unsafe { libc::setpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t, 10) };
+            niced = true;
         }
-        // Drain what is queued, then sleep a poll period: a sender never has to wake this
-        // thread (a wake-up per message would cost more than writing the message).
-        let cmd = match rx.try_recv() {
-            Ok(c) => Some(c),
-            Err(TryRecvError::Empty) => {
-                let wait = next_flush
-                    .saturating_duration_since(Instant::now())
-                    .min(POLL);
-                std::thread::sleep(wait);
-                None
+        for batch in &taken {
+            // Once the file failed, stop writing (the sink discards whatever the writer still has).
+            if shared.failed() {
+                opened = None;
             }
-            Err(TryRecvError::Disconnected) => Some(Cmd::Finish),
-        };
-        match cmd {
-            Some(Cmd::Msg {
-                channel,
-                log_time,
-                publish_time,
-                data,
-            }) => {
-                shared.pending.fetch_sub(1, Ordering::AcqRel);
-                let Some((w, ids)) = opened.as_mut() else {
-                    shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
-                    continue;
-                };
+            let Some((w, ids)) = opened.as_mut() else {
+                shared.dropped_failed.fetch_add(batch.len() as u64, Ordering::Relaxed);
+                continue;
+            };
+            let mut written = 0;
+            for (m, data) in batch.iter() {
                 let header = mcap::records::MessageHeader {
-                    channel_id: ids[channel],
-                    sequence: counts[channel] as u32,
-                    log_time,
-                    publish_time,
+                    channel_id: ids[m.channel],
+                    sequence: counts[m.channel] as u32,
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
                 };
-                match w.write_to_known_channel(&header, &data) {
+                match w.write_to_known_channel(&header, data) {
                     Ok(()) => {
-                        counts[channel] += 1;
-                        first = first.min(log_time);
-                        last = last.max(log_time);
-                        dirty = true;
-                        shared.written.fetch_add(1, Ordering::Relaxed);
+                        counts[m.channel] += 1;
+                        first = first.min(m.log_time);
+                        last = last.max(m.log_time);
+                        written += 1;
                     }
                     Err(e) => {
                         shared.fail(io_error(&opts.path, e));
@@ -283,8 +278,8 @@ pub(super) fn writer_thread(
                     }
                 }
             }
-            Some(Cmd::Finish) => break,
-            None => {}
+            dirty |= written > 0;
+            shared.written.fetch_add(written, Ordering::Relaxed);
         }
         if Instant::now() >= next_flush {
             if let (Some((w, _)), true) = (opened.as_mut(), dirty) {
@@ -299,6 +294,9 @@ pub(super) fn writer_thread(
                 dirty = false;
             }
             next_flush = Instant::now() + opts.flush_period;
+        }
+        if took.closed {
+            break;
         }
     }
     if shared.failed() {
