@@ -38,7 +38,8 @@ pub struct RecorderOptions {
     pub flush_period: Duration,
     /// Target uncompressed chunk size, bytes.
     pub chunk_size: u64,
-    pub zstd_level: u32,
+    /// zstd level of the chunks; negative levels are zstd's fast ones (see docs/recording.md).
+    pub zstd_level: i32,
     /// Lossless mode: when the queue is full, [`Recorder::record`] waits for room instead of
     /// dropping. For runs on simulated time as fast as possible (`real_time_factor` 0), where
     /// nothing is late and every step must be on file; never for a real-time loop.
@@ -55,7 +56,9 @@ impl RecorderOptions {
             queue: 16_384,
             flush_period: Duration::from_millis(500),
             chunk_size: 4 << 20,
-            zstd_level: 1,
+            // zstd's fast level -3 (what libmcap, rosbag2's MCAP writer, calls `Fast`): about
+            // half the compression time of level 1 for files ~5 % larger (docs/recording.md).
+            zstd_level: -3,
             wait_when_full: false,
             number_if_exists: false,
         }
