@@ -7,7 +7,8 @@ Prints, all measured in the same run:
   2. latency: road sample published -> first state carrying it (publish_rate_hz = rate_hz),
      against the round trip of an rclpy echo node (separate process), and of an echo on
      ros2-client (bench_dds_echo: the transport's floor), p50/p99;
-  3. sim time with real_time_factor 0: simulated seconds per wall second;
+  3. sim time with real_time_factor 0: simulated seconds per wall second, failed writes, and
+     with rclpy subscribed the States it received of those published (nothing is to be lost);
   4. time from SIGTERM until the node is gone from the graph;
   5. lockstep periods per second with an rclpy controller vs 1 / rclpy echo round trip
      (bench_lockstep.py).
@@ -213,23 +214,28 @@ def main():
     # 3. Sim time as fast as possible.
     print("== 3. sim time, real_time_factor 0, 600 simulated s", flush=True)
     for label, with_sub in (("no subscriber", False), ("metrics+state+clock subscribed by rclpy", True)):
-        subs = []
+        subs, states = [], []
         if with_sub:
             from rosgraph_msgs.msg import Clock
             subs = [probe.create_subscription(Metrics, "/half_car/metrics", lambda m: None, q),
-                    probe.create_subscription(State, "/half_car/state", lambda m: None, q),
+                    probe.create_subscription(State, "/half_car/state", lambda m: states.append(1), q),
                     probe.create_subscription(Clock, "/clock", lambda m: None, q)]
         # Each run records to a file of its own (a recording is never overwritten).
         log = tmp / f"bench_fast_{'sub' if with_sub else 'nosub'}.log"
         node = run_node(["-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "stop_after_s:=600.0"], log)
         while node.poll() is None:
             spin(0.05)
+        spin(0.5)  # what is still in flight
         for s in subs:
             probe.destroy_subscription(s)
         fs = summary_of(log.read_text())
+        # 100 Hz publishing (the default), from t = 0.01 s; the first ones go out before the
+        # node has seen the probe's reader (skipped: nobody listened yet).
+        fs["states_received"], fs["states_published"] = len(states), round(fs["sim_time_s"] * 100)
         out.setdefault("sim_time_fast", {})[label] = fs
         print(f"{label:42}: {fs['sim_time_s']:.1f} s simulated in {fs['wall_time_s']:.3f} s wall = "
               f"{fs['real_time_factor']:.0f}x real time, {fs['publish_errors']} failed writes, "
+              + (f"{len(states)} of {fs['states_published']} States received (keep-last 10), " if with_sub else "") +
               f"recorder: {recorded_line(log.read_text())}", flush=True)
 
     # 4. Leaving the graph.
