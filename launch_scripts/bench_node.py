@@ -211,8 +211,19 @@ def main():
           f"node over the ros2-client echo: p50 {1e3 * (pct(lat, 0.5) - pct(rs, 0.5)):+.3f} ms, "
           f"p99 {1e3 * (pct(lat, 0.99) - pct(rs, 0.99)):+.3f} ms", flush=True)
 
+    def lifecycle(label):
+        from lifecycle_msgs.srv import ChangeState
+        client = probe.create_client(ChangeState, "/half_car/change_state")
+        assert client.wait_for_service(timeout_sec=20.0), "no /half_car/change_state"
+        req = ChangeState.Request()
+        req.transition.label = label
+        fut = client.call_async(req)
+        rclpy.spin_until_future_complete(probe, fut, timeout_sec=20.0)
+        assert fut.done() and fut.result().success, f"lifecycle {label} refused"
+        probe.destroy_client(client)
+
     # 3. Sim time as fast as possible.
-    print("== 3. sim time, real_time_factor 0, 600 simulated s", flush=True)
+    print("== 3. sim time, real_time_factor 0, 600 simulated s (20 s with rclpy subscribed)", flush=True)
     for label, with_sub in (("no subscriber", False), ("metrics+state+clock subscribed by rclpy", True)):
         subs, states = [], []
         if with_sub:
@@ -222,17 +233,34 @@ def main():
                     probe.create_subscription(Clock, "/clock", lambda m: None, q)]
         # Each run records to a file of its own (a recording is never overwritten).
         log = tmp / f"bench_fast_{'sub' if with_sub else 'nosub'}.log"
-        node = run_node(["-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "stop_after_s:=600.0"], log)
+        # Managed, activated once the probe's readers are matched: as fast as possible the run
+        # would otherwise be over before discovery (nothing written: nobody listened).
+        # (Without subscribers unmanaged: the loop's wall time would include the wait.)
+        managed = ["-p", "lifecycle:=true"] if with_sub else []
+        # Lossless, the plant runs only as fast as rclpy takes the messages (a few hundred per
+        # second here): 20 simulated s with the subscriber.
+        sim_s = 20.0 if with_sub else 600.0
+        node = run_node([*managed, "-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", f"stop_after_s:={sim_s}"], log)
+        if with_sub:
+            assert spin(20.0, lambda: on_graph("/half_car")), "node did not appear"
+            lifecycle("configure")
+            assert spin(20.0, lambda: subs[1].get_publisher_count() > 0), "State writer not matched"
+            spin(1.0)  # and the node's graph watcher sees the probe's readers
+            lifecycle("activate")
+        t_active = time.monotonic()
         while node.poll() is None:
             spin(0.05)
+        wall_active = time.monotonic() - t_active
         spin(0.5)  # what is still in flight
         for s in subs:
             probe.destroy_subscription(s)
         fs = summary_of(log.read_text())
-        # 100 Hz publishing (the default), from t = 0.01 s; the first ones go out before the
-        # node has seen the probe's reader (skipped: nobody listened yet).
+        # 100 Hz publishing (the default), from t = 0.01 s.
         fs["states_received"], fs["states_published"] = len(states), round(fs["sim_time_s"] * 100)
         out.setdefault("sim_time_fast", {})[label] = fs
+        if with_sub:
+            # From activation to exit as the probe saw it (the loop's own clock ran while inactive).
+            fs["wall_time_s"], fs["real_time_factor"] = wall_active, fs["sim_time_s"] / wall_active
         print(f"{label:42}: {fs['sim_time_s']:.1f} s simulated in {fs['wall_time_s']:.3f} s wall = "
               f"{fs['real_time_factor']:.0f}x real time, {fs['publish_errors']} failed writes, "
               + (f"{len(states)} of {fs['states_published']} States received (keep-last 10), " if with_sub else "") +

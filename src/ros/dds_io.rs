@@ -52,6 +52,14 @@ pub fn lockstep_qos() -> QosProfile {
     default_qos().reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(100)))
 }
 
+/// The loop's publishers in sim time as fast as possible: [`lockstep_qos`] with a history
+/// (so a send window: RustDDS's reliable writer admits that many unacknowledged samples) of
+/// 1000 instead of 10. With a window of 10 the loop waited for an acknowledgment every 10
+/// samples, and a keep-last rclpy reader acknowledged about every 0.2 s: 50 States/s.
+pub fn fast_lossless_qos() -> QosProfile {
+    lockstep_qos().history(History::KeepLast { depth: 1000 })
+}
+
 /// The DDS side of the loop.
 pub struct DdsIo {
     pub(super) metrics: Publisher<Metrics>,

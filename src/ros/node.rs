@@ -101,7 +101,11 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     // Chosen at start (the QoS is the writers'); `DdsIo::set_lossless` follows later changes of
     // real_time_factor (see docs/ros_node.md, "Sim time").
     let lossless = lockstep || (settings.sim_time && settings.real_time_factor == 0.0);
-    let lq = || if lossless { dds_io::lockstep_qos() } else { dds_io::loop_qos() };
+    let lq = || match (lockstep, lossless) {
+        (true, _) => dds_io::lockstep_qos(),
+        (false, true) => dds_io::fast_lossless_qos(),
+        (false, false) => dds_io::loop_qos(),
+    };
     let mut io = DdsIo::new(
         node.create_publisher(&t_metrics, Some(lq())).map_err(pe)?,
         node.create_publisher(&t_state, Some(lq())).map_err(pe)?,
