@@ -15,6 +15,20 @@
 //!   phase; unbiased by noise on the output `y`);
 //! - coherence `gamma^2 = |Pxy|^2 / (Pxx Pyy)`, 1 for a noise-free linear relation.
 //!
+//! `Welch::overlapping` sets another overlap (e.g. 75 %, `3 nperseg / 4`).
+//!
+//! Leakage-corrected H1 (`Welch::transfer_corrected`): for a segment, the Hann-windowed output
+//! spectrum is `Yw(f) = int H(f') X(f') W(f - f') df'`; expanding `H` about `f` gives
+//! `Yw = H Xw + sum_n H^(n)/n! (j/2 pi)^n X_{w^(n)}`, the input under the window's derivatives.
+//! Every derivative of the Hann window is a multiple of the sine window `sin(2 pi n / N)` or the
+//! cosine window `cos(2 pi n / N)`, so `Yw = H Xw + A Xs + B Xc` holds exactly with two unknowns
+//! per bin. Least squares over the segments (3 complex unknowns per bin) gives `H` free of the
+//! window's smoothing of `H`, which plain H1 suffers where the phase of `H` turns quickly
+//! (group delay of lightly damped modes, pure delays): for a noise-free system plain H1 is low by
+//! about `(1 - gamma^2)/2` where the coherence loss is leakage. With output noise it is an H1
+//! (unbiased by noise on `y`) with two extra regressors, so it needs more segments than plain H1
+//! for the same variance. The coherence it reports is the ordinary one (Hann sums).
+//!
 //! The FFT is `rustfft`. Batch use only: a call allocates its result and scratch space.
 
 use rustfft::num_complex::Complex;
@@ -35,6 +49,10 @@ pub enum SpectrumError {
     TooShort { len: usize, nperseg: usize },
     #[error("signals of {x} and {y} samples: expected the same length")]
     LengthMismatch { x: usize, y: usize },
+    #[error("overlap of {noverlap} samples is not allowed: expected 0 <= noverlap < nperseg = {nperseg}")]
+    Overlap { noverlap: usize, nperseg: usize },
+    #[error("{segments} segments are too few for the leakage-corrected H1: expected at least {needed} (a longer signal, shorter segments or more overlap)")]
+    TooFewSegments { segments: usize, needed: usize },
 }
 
 /// A one-sided spectral density on the Welch frequency grid.
@@ -76,6 +94,8 @@ impl Transfer {
 pub struct Welch {
     fs: f64,
     nperseg: usize,
+    /// Samples from one segment's start to the next's (`nperseg - noverlap`).
+    step: usize,
     window: Vec<f64>,
     scale: f64,
     fft: Arc<dyn Fft<f64>>,
@@ -83,7 +103,7 @@ pub struct Welch {
 
 impl std::fmt::Debug for Welch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Welch").field("fs", &self.fs).field("nperseg", &self.nperseg).finish()
+        f.debug_struct("Welch").field("fs", &self.fs).field("nperseg", &self.nperseg).field("step", &self.step).finish()
     }
 }
 
@@ -98,7 +118,22 @@ impl Welch {
         let window: Vec<f64> = (0..nperseg).map(|n| 0.5 - 0.5 * (2.0 * PI * n as f64 / nperseg as f64).cos()).collect();
         let scale = 1.0 / (fs * window.iter().map(|w| w * w).sum::<f64>());
         let fft = FftPlanner::new().plan_fft_forward(nperseg);
-        Ok(Welch { fs, nperseg, window, scale, fft })
+        Ok(Welch { fs, nperseg, step: nperseg - nperseg / 2, window, scale, fft })
+    }
+
+    /// The same estimator with `noverlap` samples shared by consecutive segments (default
+    /// `nperseg / 2`).
+    pub fn overlapping(mut self, noverlap: usize) -> Result<Self, SpectrumError> {
+        if noverlap >= self.nperseg {
+            return Err(SpectrumError::Overlap { noverlap, nperseg: self.nperseg });
+        }
+        self.step = self.nperseg - noverlap;
+        Ok(self)
+    }
+
+    /// Number of whole segments in a signal of `len` samples.
+    pub fn segments(&self, len: usize) -> usize {
+        if len < self.nperseg { 0 } else { (len - self.nperseg) / self.step + 1 }
     }
 
     pub fn nperseg(&self) -> usize {
@@ -131,17 +166,44 @@ impl Welch {
     pub fn transfer(&self, x: &[f64], y: &[f64]) -> Result<Transfer, SpectrumError> {
         let (s, m) = self.averaged(x, Some(y))?;
         let h1 = s.xy.iter().zip(&s.xx).map(|(pxy, &pxx)| if pxx > 0.0 { pxy / pxx } else { C64::from(0.0) }).collect();
-        let coherence = s
-            .xy
-            .iter()
-            .zip(s.xx.iter().zip(&s.yy))
-            .map(|(pxy, (&pxx, &pyy))| if pxx > 0.0 && pyy > 0.0 { pxy.norm_sqr() / (pxx * pyy) } else { 0.0 })
-            .collect();
-        Ok(Transfer { freqs: self.frequencies(), h1, coherence, segments: m })
+        Ok(Transfer { freqs: self.frequencies(), h1, coherence: s.coherence(), segments: m })
+    }
+
+    /// Leakage-corrected H1 (module doc) and the ordinary coherence, from `x` to `y`.
+    pub fn transfer_corrected(&self, x: &[f64], y: &[f64]) -> Result<Transfer, SpectrumError> {
+        let n = self.nperseg;
+        let bins = n / 2 + 1;
+        // Enough segments that the 3 unknowns per bin are overdetermined twice over.
+        let needed = 6;
+        if y.len() == x.len() && self.segments(x.len()) < needed {
+            return Err(SpectrumError::TooFewSegments { segments: self.segments(x.len()), needed });
+        }
+        let extra: Vec<Vec<f64>> = [f64::sin, f64::cos].iter().map(|g| (0..n).map(|i| g(2.0 * PI * i as f64 / n as f64)).collect()).collect();
+        // Normal equations per bin: G = sum a^H a, r = sum a^H Yw, a = [Xw, Xs, Xc].
+        let mut g = vec![[[C64::from(0.0); 3]; 3]; bins];
+        let mut r = vec![[C64::from(0.0); 3]; bins];
+        let (sums, m) = self.averaged_with(x, Some(y), &extra, |k, bx, by, ex| {
+            let a = [bx, ex[0], ex[1]];
+            for i in 0..3 {
+                r[k][i] += a[i].conj() * by;
+                for j in 0..3 {
+                    g[k][i][j] += a[i].conj() * a[j];
+                }
+            }
+        })?;
+        let h1 = (0..bins).map(|k| solve3(g[k], r[k]).map_or(C64::from(0.0), |h| h[0])).collect();
+        Ok(Transfer { freqs: self.frequencies(), h1, coherence: sums.coherence(), segments: m })
     }
 
     /// Segment-averaged, scaled, one-sided `Pxx` (and `Pyy`, `Pxy` when `y` is given).
     fn averaged(&self, x: &[f64], y: Option<&[f64]>) -> Result<(Sums, usize), SpectrumError> {
+        self.averaged_with(x, y, &[], |_, _, _, _| {})
+    }
+
+    /// As `averaged`, and `each(bin, Xw, Yw, X under each of the `extra` windows)` for every
+    /// segment and bin (`Yw` 0 without `y`).
+    fn averaged_with(&self, x: &[f64], y: Option<&[f64]>, extra: &[Vec<f64>], mut each: impl FnMut(usize, C64, C64, &[C64]),
+    ) -> Result<(Sums, usize), SpectrumError> {
         let n = self.nperseg;
         if let Some(y) = y {
             if y.len() != x.len() {
@@ -151,26 +213,35 @@ impl Welch {
         if x.len() < n {
             return Err(SpectrumError::TooShort { len: x.len(), nperseg: n });
         }
-        let step = n - n / 2;
-        let segments = (x.len() - n / 2) / step;
+        let segments = self.segments(x.len());
         let bins = n / 2 + 1;
         let mut sums = Sums { xx: vec![0.0; bins], yy: vec![0.0; bins], xy: vec![C64::from(0.0); bins] };
         let mut bx = vec![C64::from(0.0); n];
         let mut by = vec![C64::from(0.0); n];
+        let mut be = vec![vec![C64::from(0.0); n]; extra.len()];
+        let mut ek = vec![C64::from(0.0); extra.len()];
         let mut scratch = vec![C64::from(0.0); self.fft.get_inplace_scratch_len()];
         for m in 0..segments {
-            let lo = m * step;
-            self.windowed(&x[lo..lo + n], &mut bx);
+            let lo = m * self.step;
+            self.windowed(&x[lo..lo + n], &self.window, &mut bx);
             self.fft.process_with_scratch(&mut bx, &mut scratch);
+            for (w, b) in extra.iter().zip(be.iter_mut()) {
+                self.windowed(&x[lo..lo + n], w, b);
+                self.fft.process_with_scratch(b, &mut scratch);
+            }
             match y {
                 None => sums.xx.iter_mut().zip(&bx).for_each(|(a, v)| *a += v.norm_sqr()),
                 Some(y) => {
-                    self.windowed(&y[lo..lo + n], &mut by);
+                    self.windowed(&y[lo..lo + n], &self.window, &mut by);
                     self.fft.process_with_scratch(&mut by, &mut scratch);
                     for k in 0..bins {
                         sums.xx[k] += bx[k].norm_sqr();
                         sums.yy[k] += by[k].norm_sqr();
                         sums.xy[k] += bx[k].conj() * by[k];
+                        if !extra.is_empty() {
+                            ek.iter_mut().zip(&be).for_each(|(e, b)| *e = b[k]);
+                            each(k, bx[k], by[k], &ek);
+                        }
                     }
                 }
             }
@@ -186,10 +257,10 @@ impl Welch {
         Ok((sums, segments))
     }
 
-    /// Mean-removed, windowed copy of a segment.
-    fn windowed(&self, seg: &[f64], out: &mut [C64]) {
+    /// Mean-removed copy of a segment under `window`.
+    fn windowed(&self, seg: &[f64], window: &[f64], out: &mut [C64]) {
         let mean = seg.iter().sum::<f64>() / seg.len() as f64;
-        for ((o, &v), &w) in out.iter_mut().zip(seg).zip(&self.window) {
+        for ((o, &v), &w) in out.iter_mut().zip(seg).zip(window) {
             *o = C64::new((v - mean) * w, 0.0);
         }
     }
@@ -199,6 +270,46 @@ struct Sums {
     xx: Vec<f64>,
     yy: Vec<f64>,
     xy: Vec<C64>,
+}
+
+impl Sums {
+    /// `|Pxy|^2 / (Pxx Pyy)` per bin, 0 where either density is 0.
+    fn coherence(&self) -> Vec<f64> {
+        self.xy
+            .iter()
+            .zip(self.xx.iter().zip(&self.yy))
+            .map(|(pxy, (&pxx, &pyy))| if pxx > 0.0 && pyy > 0.0 { pxy.norm_sqr() / (pxx * pyy) } else { 0.0 })
+            .collect()
+    }
+}
+
+/// Solve the Hermitian 3 x 3 system `g h = r` (Gaussian elimination, partial pivoting); `None`
+/// when singular (e.g. a bin without input power).
+fn solve3(mut g: [[C64; 3]; 3], mut r: [C64; 3]) -> Option<[C64; 3]> {
+    let scale = (0..3).map(|i| g[i][i].norm()).fold(0.0, f64::max);
+    for c in 0..3 {
+        let p = (c..3).max_by(|&a, &b| g[a][c].norm().total_cmp(&g[b][c].norm()))?;
+        if !(g[p][c].norm() > 1e-13 * scale) {
+            return None;
+        }
+        g.swap(c, p);
+        r.swap(c, p);
+        for row in c + 1..3 {
+            let f = g[row][c] / g[c][c];
+            for k in c..3 {
+                let v = g[c][k];
+                g[row][k] -= f * v;
+            }
+            let v = r[c];
+            r[row] -= f * v;
+        }
+    }
+    let mut h = [C64::from(0.0); 3];
+    for c in (0..3).rev() {
+        let s: C64 = (c + 1..3).map(|k| g[c][k] * h[k]).sum();
+        h[c] = (r[c] - s) / g[c][c];
+    }
+    Some(h)
 }
 
 #[cfg(test)]
@@ -305,6 +416,30 @@ mod tests {
         for k in 0..pxy.values.len() {
             assert!((pxy.values[k] / pxx.values[k] - t.h1[k]).norm() < 1e-9 * t.h1[k].norm().max(1.0));
         }
+    }
+
+    /// A pure delay of D samples, 10 % of the segment: plain H1 is low by the Hann window's
+    /// autocorrelation `R(D)/R(0)` (leakage, 6.3 %), the corrected H1 is `e^{-j w D}` (within
+    /// 0.9 % measured).
+    #[test]
+    fn corrected_h1_of_a_delay_is_the_delay() {
+        let (fs, n, d) = (1000.0, 1024usize, 102usize);
+        let x = noise(1 << 18, 1.0, 31);
+        let y: Vec<f64> = (0..x.len()).map(|i| if i >= d { x[i - d] } else { 0.0 }).collect();
+        let w = Welch::new(fs, n).unwrap().overlapping(3 * n / 4).unwrap();
+        let (plain, fixed) = (w.transfer(&x, &y).unwrap(), w.transfer_corrected(&x, &y).unwrap());
+        let r = |lag: usize| (0..n - lag).map(|i| w.window[i] * w.window[i + lag]).sum::<f64>();
+        let bias = r(d) / r(0);
+        for (k, &fr) in fixed.freqs.iter().enumerate().filter(|(_, f)| (10.0..=450.0).contains(*f)) {
+            let want = C64::from_polar(1.0, -2.0 * PI * fr * d as f64 / fs);
+            // What remains is random: the delayed output holds input from before the segment.
+            assert!((fixed.h1[k] - want).norm() < 0.015, "{fr} Hz: corrected H1 {} vs {want}", fixed.h1[k]);
+            assert!((plain.h1[k].norm() / bias - 1.0).abs() < 0.01, "{fr} Hz: plain |H1| {} vs R(D)/R(0) {bias}", plain.h1[k].norm());
+        }
+        assert!(bias < 0.95, "the delay must make plain H1 visibly low: {bias}");
+        let few = Welch::new(fs, n).unwrap();
+        assert_eq!(few.transfer_corrected(&x[..3 * n], &y[..3 * n]).unwrap_err(), SpectrumError::TooFewSegments { segments: 5, needed: 6 });
+        assert_eq!(Welch::new(fs, n).unwrap().overlapping(n).unwrap_err(), SpectrumError::Overlap { noverlap: n, nperseg: n });
     }
 
     #[test]
