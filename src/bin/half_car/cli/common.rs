@@ -216,6 +216,26 @@ pub fn ride_json(ride: Option<&RideSummary>) -> serde_json::Map<String, serde_js
     RideSummary::NAMES.iter().enumerate().map(|(j, n)| (n.to_string(), serde_json::json!(values.map(|v| v[j])))).collect()
 }
 
+/// CSV of batch runs: the `lead` columns, then `<name>_rms` of the six indicators and the ride
+/// figures by their flat names (`RideSummary::NAMES`; empty cells where a run has none), one
+/// row per run.
+pub fn runs_csv(lead: &[&str], rows: &[(Vec<String>, &half_car::sim::RunRms)]) -> String {
+    let mut s = lead.join(",");
+    Indicators::NAMES.iter().for_each(|n| s.push_str(&format!(",{n}_rms")));
+    RideSummary::NAMES.iter().for_each(|n| s.push_str(&format!(",{n}")));
+    s.push('\n');
+    for (cells, run) in rows {
+        s.push_str(&cells.join(","));
+        run.rms.to_array().iter().for_each(|v| s.push_str(&format!(",{v:?}")));
+        match &run.ride {
+            Some(r) => r.values().iter().for_each(|v| s.push_str(&format!(",{v:?}"))),
+            None => RideSummary::NAMES.iter().for_each(|_| s.push(',')),
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// Ride figures as text lines under the RMS table (label, value, unit, flat name).
 pub fn print_ride(ride: Option<&RideSummary>) {
     let Some(r) = ride else {

@@ -1,5 +1,6 @@
 //! `half_car compare`: original, INES and IDES on identical road realisations over several
 //! seeds; RMS per variant and % changes as mean +- std (the study's Table 4, model section 9).
+//! `--csv` writes one row per seed and variant (the RMS and the ride figures).
 
 use super::common::{self, PlantArgs, RunWindow};
 use half_car::metrics::Indicators;
@@ -32,7 +33,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     if a.seeds == 0 {
         return Err(anyhow!("--seeds must be at least 1"));
     }
-    a.out.check("compare", false, false)?;
+    a.out.check("compare", true, false)?;
     sim::lanes::Mode::try_from_env().map_err(|e| anyhow!(e))?;
     let (settings, profile) = common::load_settings(&a.plant, None)?;
     let window = a.window.resolve(profile.as_deref())?;
@@ -58,6 +59,10 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         .zip(&jobs)
         .map(|(r, &(seed, kind))| r.map_err(|e| anyhow!("{kind} seed {seed}: {e}")))
         .collect::<Result<_>>()?;
+    if let Some(path) = &a.out.csv {
+        let rows: Vec<(Vec<String>, &sim::RunRms)> = jobs.iter().zip(&runs).map(|(&(seed, kind), r)| (vec![seed.to_string(), kind.name().to_string()], r)).collect();
+        common::OutputArgs::write(path, &common::runs_csv(&["seed", "variant"], &rows))?;
+    }
     let results: Vec<Indicators> = runs.iter().map(|r| r.rms).collect();
     let ride = super::compare_ride::RideStats::new(&runs, a.seeds as usize, &COMPARISONS);
     let rms_of = |seed_ix: usize, kind: AbsorberKind| {

@@ -8,7 +8,7 @@ use half_car::metrics::ride::{RideSummary, N_RIDE};
 use half_car::physics::AbsorberKind;
 use half_car::sim::RunRms;
 
-type Stats = [Option<(f64, f64)>; N_RIDE];
+pub type Stats = [Option<(f64, f64)>; N_RIDE];
 
 pub struct RideStats {
     per_variant: Vec<(AbsorberKind, Stats)>,
@@ -58,29 +58,40 @@ impl RideStats {
 
     /// One row per figure: the variants' mean +- std, then the % changes.
     pub fn print(&self) {
+        let mut cols: Vec<(String, &Stats, bool)> = self.per_variant.iter().map(|(k, st)| (k.name().to_string(), st, false)).collect();
+        cols.extend(self.changes.iter().map(|(l, st)| (format!("% {}", l.replace('_', " ")), st, true)));
+        print_columns("ride (model section 12)", &cols);
+    }
+}
+
+/// Mean and std of each ride figure over `runs` (a figure any run lacks is `None`).
+pub fn stats_of(runs: &[RunRms]) -> Stats {
+    std::array::from_fn(|j| stats(runs.len(), |s| runs[s].ride.map(|r| r.values()[j])))
+}
+
+/// [`stats_of`] as `{name: {mean, std}}` (`null` where missing).
+pub fn stats_json(runs: &[RunRms]) -> serde_json::Value {
+    RideStats::obj(&stats_of(runs))
+}
+
+/// A table with one row per figure and a column per `(header, stats, is a % change)`.
+pub fn print_columns(title: &str, cols: &[(String, &Stats, bool)]) {
+    println!();
+    print!("{title:<34}");
+    for (h, _, pct) in cols {
+        if *pct { print!("{h:>22}") } else { print!("{h:>24}") }
+    }
+    println!();
+    let cell = |v: &Option<(f64, f64)>, pct: bool| match (v, pct) {
+        (None, _) => "-".to_string(),
+        (Some((m, s)), false) => format!("{m:.4e} +- {s:.1e}"),
+        (Some((m, s)), true) => format!("{m:+.2} +- {s:.2}"),
+    };
+    for j in 0..N_RIDE {
+        print!("{:<34}", format!("{} [{}]", RideSummary::NAMES[j], RideSummary::UNITS[j]));
+        for (_, st, pct) in cols {
+            if *pct { print!("{:>22}", cell(&st[j], true)) } else { print!("{:>24}", cell(&st[j], false)) }
+        }
         println!();
-        print!("{:<34}", "ride (model section 12)");
-        for (k, _) in &self.per_variant {
-            print!("{:>24}", k.name());
-        }
-        for (l, _) in &self.changes {
-            print!("{:>22}", format!("% {}", l.replace('_', " ")));
-        }
-        println!();
-        let cell = |v: &Option<(f64, f64)>, pct: bool| match (v, pct) {
-            (None, _) => "-".to_string(),
-            (Some((m, s)), false) => format!("{m:.4e} +- {s:.1e}"),
-            (Some((m, s)), true) => format!("{m:+.2} +- {s:.2}"),
-        };
-        for j in 0..N_RIDE {
-            print!("{:<34}", format!("{} [{}]", RideSummary::NAMES[j], RideSummary::UNITS[j]));
-            for (_, st) in &self.per_variant {
-                print!("{:>24}", cell(&st[j], false));
-            }
-            for (_, st) in &self.changes {
-                print!("{:>22}", cell(&st[j], true));
-            }
-            println!();
-        }
     }
 }

@@ -1,13 +1,17 @@
 //! `half_car report`: the study's comparison (Figs. 9-11, Tables 5-6 analogue). At each speed
 //! the IDES and the INES are tuned by the GA on the training seed(s) (--seed ... --seed+T-1),
 //! then original, untuned IDES (model section 3 values), tuned IDES and tuned INES are simulated on the
-//! training seeds and on held-out seeds (the N after them): a table and a grouped bar chart.
+//! training seeds and on held-out seeds (the N after them): a table and a grouped bar chart,
+//! the ride figures (model section 12) of each row, and with `--csv` one row per speed, row,
+//! seed set and seed (the RMS and the ride figures).
 
 use super::common::{self, PlantArgs};
+use super::compare_ride;
 use super::optimize::TuneArgs;
 use half_car::metrics::Indicators;
 use half_car::tuning::{self, Goal, SuspensionProblem};
 use half_car::physics::{AbsorberKind, HalfCarParams};
+use half_car::sim;
 use crate::plot::{self, Chart, Series, Style};
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
@@ -46,6 +50,9 @@ struct Row {
     held_out_objective: Vec<f64>,
     /// % change vs original on each held-out seed.
     change: Vec<Indicators>,
+    /// The batch runs on each training and held-out seed, for the ride figures (model section 12).
+    train_runs: Vec<sim::RunRms>,
+    held_out_runs: Vec<sim::RunRms>,
 }
 
 impl Row {
@@ -71,7 +78,7 @@ pub fn run(a: &ReportArgs) -> Result<()> {
     if a.speeds.is_empty() {
         bail!("--speeds needs at least one speed");
     }
-    a.out.check("report", false, true)?;
+    a.out.check("report", true, true)?;
     half_car::sim::lanes::Mode::try_from_env().map_err(|e| anyhow!(e))?;
     let (settings, profile) = common::load_settings(&a.plant, Some("ides"))?;
     common::check_window(a.tune.duration, a.tune.warmup, profile.as_deref())?;
@@ -113,8 +120,18 @@ pub fn run(a: &ReportArgs) -> Result<()> {
             let rms = |sc: &tuning::ScenarioResult| if i == 0 { sc.rms0 } else { sc.rms };
             let objective = |sc: &tuning::ScenarioResult| if i == 0 { 1.0 } else { sc.objective };
             let (first, rest) = asses.scenarios.split_at(nt);
+            let row_params = if i == 0 { HalfCarParams { kind: AbsorberKind::Original, ..params } } else { params };
+            let specs: Vec<sim::RunSpec> = all_seeds.iter().map(|&seed| sim::RunSpec { seed, speed, ..base.with_params(row_params) }).collect();
+            let mut runs = sim::lanes::run_rms_batch(&specs, a.tune.duration, a.tune.warmup)
+                .into_iter()
+                .zip(&all_seeds)
+                .map(|(r, seed)| r.map_err(|e| anyhow!("{} at {speed} m/s, seed {seed}: {e}", ROWS[i])))
+                .collect::<Result<Vec<_>>>()?;
+            let held_out_runs = runs.split_off(nt);
             rows.push(Row {
-                params: if i == 0 { HalfCarParams { kind: AbsorberKind::Original, ..params } } else { params },
+                train_runs: runs,
+                held_out_runs,
+                params: row_params,
                 train: first.iter().map(rms).collect(),
                 train_objective: first.iter().map(objective).collect(),
                 held_out: rest.iter().map(rms).collect(),
@@ -135,6 +152,17 @@ pub fn run(a: &ReportArgs) -> Result<()> {
         blocks.push(SpeedBlock { speed, rows, evaluations });
     }
     let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &a.out.csv {
+        let mut rows: Vec<(Vec<String>, &sim::RunRms)> = Vec::new();
+        for b in &blocks {
+            for (label, r) in ROWS.iter().zip(&b.rows) {
+                for (set, runs, seeds) in [("train", &r.train_runs, &train), ("held_out", &r.held_out_runs, &held_out)] {
+                    rows.extend(runs.iter().zip(seeds.iter()).map(|(run, seed)| (vec![format!("{:?}", b.speed), label.to_string(), set.to_string(), seed.to_string()], run)));
+                }
+            }
+        }
+        common::OutputArgs::write(path, &common::runs_csv(&["speed", "row", "set", "seed"], &rows))?;
+    }
     if let Some(path) = &a.out.plot {
         plot::draw(path, &bar_charts(&blocks, a.seeds > 0))?;
         common::OutputArgs::wrote(path);
@@ -166,9 +194,9 @@ pub fn run(a: &ReportArgs) -> Result<()> {
                             label.to_string(),
                             serde_json::json!({
                                 "params": r.params,
-                                "train": {"rms": ms(&r.train), "objective": {"mean": tm, "std": ts}},
+                                "train": {"rms": ms(&r.train), "objective": {"mean": tm, "std": ts}, "ride": compare_ride::stats_json(&r.train_runs)},
                                 "held_out": {"rms": ms(&r.held_out), "percent_change_vs_original": ms(&r.change),
-                                             "objective": {"mean": lm, "std": ls}},
+                                             "objective": {"mean": lm, "std": ls}, "ride": compare_ride::stats_json(&r.held_out_runs)},
                                 "worse_than_original": r.worse_than_original(),
                             }),
                         )
@@ -242,6 +270,10 @@ pub fn run(a: &ReportArgs) -> Result<()> {
                 println!();
             }
         }
+        let judged = |r: &Row| if a.seeds > 0 { compare_ride::stats_of(&r.held_out_runs) } else { compare_ride::stats_of(&r.train_runs) };
+        let stats: Vec<compare_ride::Stats> = b.rows.iter().map(judged).collect();
+        let cols: Vec<(String, &compare_ride::Stats, bool)> = ROWS.iter().zip(&stats).map(|(l, st)| (l.to_string(), st, false)).collect();
+        compare_ride::print_columns(if a.seeds > 0 { "ride, held-out mean +- std" } else { "ride, training mean +- std" }, &cols);
     }
     Ok(())
 }

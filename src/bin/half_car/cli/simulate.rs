@@ -1,4 +1,5 @@
-//! `half_car simulate`: one run, RMS of the six indicators over (warmup, duration].
+//! `half_car simulate`: one run, RMS of the six indicators over (warmup, duration]; `--csv`
+//! writes one row (variant, speed, seed, the RMS and the ride figures).
 
 use super::common::{self, PlantArgs, RunWindow};
 use half_car::metrics::Indicators;
@@ -27,13 +28,17 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     if let Some(f) = &a.forces {
         return super::simulate_forces::run(&a.plant, a.variant.as_deref(), f);
     }
-    a.out.check("simulate", false, false)?;
+    a.out.check("simulate", true, false)?;
     let (settings, profile) = common::load_settings(&a.plant, a.variant.as_deref())?;
     let window = a.window.resolve(profile.as_deref())?;
     let spec = common::run_spec(&settings, profile)?;
     let started = std::time::Instant::now();
     let summary = sim::run_rms(&mut spec.build(), window.duration, window.warmup).map_err(|e| anyhow!("simulation failed: {e}"))?;
     let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &a.out.csv {
+        let lead = vec![settings.params.kind.name().to_string(), format!("{:?}", settings.speed), spec.seed.to_string()];
+        common::OutputArgs::write(path, &common::runs_csv(&["variant", "speed", "seed"], &[(lead, &summary)]))?;
+    }
     if a.out.json {
         let mut obj = common::rms_json(&summary.rms);
         obj.extend(common::ride_json(summary.ride.as_ref()));
