@@ -1,9 +1,11 @@
 //! Offline analysis of recordings: the run's parameters over time from its `/parameter_events`
 //! ([`timeline`]), and the RMS of the six indicators (model section 5) over a time window and
 //! per segment between parameter changes ([`rms`]), of a recording read whole or streamed from
-//! its file ([`file`]). Reads through `recorder::reader`.
+//! its file ([`file`]); the road input and indicator series of a recording for the
+//! transmissibility ([`io_series`]). Reads through `recorder::reader`.
 
 pub mod file;
+pub mod io_series;
 pub mod rms;
 pub mod timeline;
 

@@ -113,6 +113,8 @@ struct SourceAcc {
     stride: u64,
     in_window: u64,
     error: Option<AnalysisError>,
+    /// Every in-window sample at its own stamp, when kept ([`Analyzer::keeping_samples`]).
+    all: Option<Vec<(f64, Indicators)>>,
 }
 
 impl SourceAcc {
@@ -130,6 +132,9 @@ impl SourceAcc {
         let (lo, hi) = self.bounds(from, to);
         if !(t > lo && t <= hi) {
             return;
+        }
+        if let Some(all) = self.all.as_mut() {
+            all.push((t, ind));
         }
         let t0 = self.t0();
         match (self.first, self.ride.as_mut(), vehicle) {
@@ -213,6 +218,17 @@ impl Analyzer {
     /// With every epoch known up front (the events of the file are then ignored).
     pub fn with_timeline(timeline: Timeline, from: Option<f64>, to: Option<f64>) -> Analyzer {
         Analyzer { timeline, fixed: true, ..Analyzer::new(from, to) }
+    }
+
+    /// Also keep every in-window State sample (stamp, indicators), for [`Analyzer::take_state_samples`].
+    pub fn keeping_samples(mut self) -> Analyzer {
+        self.state.all = Some(Vec::new());
+        self
+    }
+
+    /// The State samples kept so far (empty unless [`Analyzer::keeping_samples`]).
+    pub fn take_state_samples(&mut self) -> Vec<(f64, Indicators)> {
+        self.state.all.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     pub fn needs_second_pass(&self) -> bool {

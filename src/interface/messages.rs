@@ -83,6 +83,15 @@ pub struct RoadInput {
     pub rear: Vec<f64>,
 }
 
+impl RoadInput {
+    /// `(t, front, rear)` of each step of the block, `t` the stamp plus `k dt` (rear meaningful
+    /// only where `has_rear`).
+    pub fn steps(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        let t0 = super::seconds(&self.header.stamp);
+        self.front.iter().zip(&self.rear).enumerate().map(move |(k, (f, r))| (t0 + k as f64 * self.dt, *f, *r))
+    }
+}
+
 /// `half_car_msgs/msg/ActuatorForce`: force per axle between body and wheel.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ActuatorForce {

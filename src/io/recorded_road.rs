@@ -61,9 +61,8 @@ impl Heights {
 impl RoadCollector {
     /// A block of the road the plant was driven by (rear given only where `has_rear`).
     pub fn road_input(&mut self, b: &RoadInput) {
-        let t0 = interface::seconds(&b.header.stamp);
-        for (k, (zf, zr)) in b.front.iter().zip(&b.rear).enumerate() {
-            self.inputs.push(t0 + k as f64 * b.dt, *zf, b.has_rear.then_some(*zr));
+        for (t, zf, zr) in b.steps() {
+            self.inputs.push(t, zf, b.has_rear.then_some(zr));
         }
     }
 
