@@ -100,10 +100,9 @@ fn pair(road: &[(f64, f64)], samples: &[(f64, Indicators)], settings: PlantSetti
             }
         }
         let k = road.partition_point(|r| r.0 < t - tol);
-        let Some(&(tr, z)) = road.get(k).filter(|r| (r.0 - t).abs() <= tol) else {
+        let Some(&(_, z)) = road.get(k).filter(|r| (r.0 - t).abs() <= tol) else {
             return Err(SeriesError::NoRoadAt { t });
         };
-        debug_assert!((tr - t).abs() <= tol);
         out.t.push(t);
         out.road.push(z);
         out.outputs.push(ind);

@@ -175,7 +175,7 @@ impl Welch {
         let bins = n / 2 + 1;
         // Enough segments that the 3 unknowns per bin are overdetermined twice over.
         let needed = 6;
-        if y.len() == x.len() && self.segments(x.len()) < needed {
+        if y.len() == x.len() && x.len() >= n && self.segments(x.len()) < needed {
             return Err(SpectrumError::TooFewSegments { segments: self.segments(x.len()), needed });
         }
         let extra: Vec<Vec<f64>> = [f64::sin, f64::cos].iter().map(|g| (0..n).map(|i| g(2.0 * PI * i as f64 / n as f64)).collect()).collect();
