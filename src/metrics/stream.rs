@@ -221,102 +221,76 @@ impl<const K: usize> SpanSums<K> {
     }
 }
 
-/// Pushes per block of [`SlidingMax`]: a read scans at most one partial block of samples and
-/// `n / BLOCK` block maxima.
-const BLOCK: u64 = 64;
-
 /// Largest of the non-negative values pushed over a span (0 before any): since the start or
 /// [`SlidingMax::clear`] (`window: None`), or over the last `n` pushes (`Some(n)`).
 ///
-/// The window keeps its samples and the maximum of each block of [`BLOCK`] pushes: a push is a
-/// store and a comparison, a read (once per published summary, not per step) takes the blocks
-/// wholly inside the window and scans the samples of the one it cuts. A monotonic queue
-/// (amortised O(1) per push) cost the live node 30-40 ns per push and signal; this costs a few.
+/// The window is the van Herk / Gil-Werman scheme: pushes fill blocks of `n`; the window is
+/// the tail of the last full block and the head of the one being filled, so its maximum is the
+/// larger of the last block's suffix maximum (computed once when the block fills) and the
+/// running maximum of the new one. A push is a store and a comparison (plus, amortised, one
+/// more for the suffixes), a read is O(1): the live node reads at every Metrics message, and
+/// a monotonic queue cost it 30-40 ns per push and signal.
 #[derive(Clone, Debug)]
 pub struct SlidingMax {
     window: Option<usize>,
-    /// The last `n` samples, push `i` at `i % n` (empty for a period).
-    samples: Vec<f64>,
-    /// Maximum of block `b` (pushes `b*BLOCK ..`) at `b % blocks.len()`.
-    blocks: Vec<f64>,
-    /// Pushes so far; pushes before `first` (a clear) are not in the span.
-    pushed: u64,
-    first: u64,
-    /// `pushed % n` and `(pushed / BLOCK) % blocks.len()` of the last push, kept as counters
-    /// (a division per push would cost more than the rest).
-    slot: usize,
-    block: usize,
+    /// The block being filled (its first `fill` entries) and the last full block, raw.
+    current: Vec<f64>,
+    last: Vec<f64>,
+    /// `suffix[j] = max(last[j..])`.
+    suffix: Vec<f64>,
+    fill: usize,
+    /// Largest of `current[..fill]`, or of everything pushed for a period.
     max: f64,
 }
 
 impl SlidingMax {
     pub fn new(window: Option<usize>) -> Self {
         let window = window.map(|n| n.max(1));
-        let (samples, blocks) = match window {
-            // The blocks from the one the window cuts to the one being filled.
-            Some(n) => (vec![0.0; n], vec![0.0; n / BLOCK as usize + 2]),
-            None => (Vec::new(), Vec::new()),
-        };
-        SlidingMax { window, samples, blocks, pushed: 0, first: 0, slot: 0, block: 0, max: 0.0 }
+        let n = window.unwrap_or(0);
+        SlidingMax { window, current: vec![0.0; n], last: vec![0.0; n], suffix: vec![0.0; n], fill: 0, max: 0.0 }
     }
 
     #[inline]
     pub fn push(&mut self, v: f64) {
-        let i = self.pushed;
-        self.pushed += 1;
-        let Some(n) = self.window else {
-            self.max = self.max.max(v);
-            return;
-        };
-        if i > 0 {
-            self.slot += 1;
-            if self.slot == n {
-                self.slot = 0;
+        self.max = self.max.max(v);
+        let Some(n) = self.window else { return };
+        self.current[self.fill] = v;
+        self.fill += 1;
+        if self.fill == n {
+            std::mem::swap(&mut self.current, &mut self.last);
+            let mut m = 0.0f64;
+            for (s, &x) in self.suffix.iter_mut().zip(&self.last).rev() {
+                m = m.max(x);
+                *s = m;
             }
-            if i % BLOCK == 0 {
-                self.block += 1;
-                if self.block == self.blocks.len() {
-                    self.block = 0;
-                }
-            }
+            self.fill = 0;
+            self.max = 0.0;
         }
-        self.samples[self.slot] = v;
-        let b = &mut self.blocks[self.block];
-        *b = if i % BLOCK == 0 || i == self.first { v } else { b.max(v) };
     }
 
     pub fn get(&self) -> f64 {
-        let Some(n) = self.window else { return self.max };
-        let n64 = n as u64;
-        let lo = self.pushed.saturating_sub(n64).max(self.first);
-        if lo >= self.pushed {
-            return 0.0;
+        match self.window {
+            None => self.max,
+            // The last n pushes: last[fill..] and current[..fill]. Before a block is full
+            // (or after a clear) the suffixes are zeros, which a maximum of non-negative
+            // values ignores.
+            Some(_) => self.max.max(self.suffix[self.fill]),
         }
-        // A block's maximum covers its pushes from `first` on. Blocks wholly inside the window:
-        // all of them if it starts at `first`, else those from the first block boundary past
-        // `lo`, with the samples before that boundary scanned.
-        let first_whole = if lo == self.first { lo / BLOCK } else { lo.div_ceil(BLOCK) };
-        let cut_end = (first_whole * BLOCK).clamp(lo, self.pushed);
-        let cut = (lo..cut_end).map(|i| self.samples[(i % n64) as usize]).fold(0.0, f64::max);
-        let m = self.blocks.len() as u64;
-        (first_whole..=(self.pushed - 1) / BLOCK).map(|b| self.blocks[(b % m) as usize]).fold(cut, f64::max)
     }
 
     /// A new window length over the newest pushes (a window only; pushes already forgotten do
     /// not come back when it grows).
     pub fn resize(&mut self, n: usize) {
-        if self.window.is_none() {
-            return;
-        }
-        let old_n = self.window.unwrap_or(1) as u64;
-        let keep_from = self.pushed.saturating_sub(old_n.min(n.max(1) as u64)).max(self.first);
-        let kept: Vec<f64> = (keep_from..self.pushed).map(|i| self.samples[(i % old_n) as usize]).collect();
+        let Some(old) = self.window else { return };
+        let newest: Vec<f64> = self.last[self.fill..].iter().chain(&self.current[..self.fill]).copied().collect();
         *self = SlidingMax::new(Some(n));
-        kept.into_iter().for_each(|v| self.push(v));
+        newest[old - old.min(n.max(1))..].iter().for_each(|&v| self.push(v));
     }
 
     pub fn clear(&mut self) {
-        self.first = self.pushed;
+        for v in self.current.iter_mut().chain(&mut self.last).chain(&mut self.suffix) {
+            *v = 0.0;
+        }
         self.max = 0.0;
     }
 }
