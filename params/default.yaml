@@ -67,3 +67,5 @@
     record:
       enabled: true           # read-only
       path: ''                # read-only
+      max_duration_s: 0.0     # parts of at most this long [s], 0 = one file (read-only)
+      max_bytes: 0            # parts of at most about this size [bytes], 0 = one file (read-only)

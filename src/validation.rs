@@ -28,6 +28,15 @@ impl Range {
         Ok(())
     }
 
+    /// [`Range::check`], where 0 is allowed as well (it means "off").
+    pub fn check_or_zero(&self, name: &str, value: f64) -> Result<(), ParamError> {
+        if value == 0.0 {
+            return Ok(());
+        }
+        self.check(name, value)
+            .map_err(|_| ParamError::new(name, value, format!("0 (off) or a number in {self}")))
+    }
+
     /// Whether `value` lies in the range (finite and within the bounds).
     pub fn contains(&self, value: f64) -> bool {
         value.is_finite() && value >= self.min && value <= self.max

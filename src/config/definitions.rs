@@ -42,6 +42,10 @@ macro_rules! boolean {
 }
 
 const KB_ANY: Range = Range::new(0.0, 1e10, "N/m (IDES) or N/m^3 (INES)");
+// The descriptors of the split sizes include 0 (off); `PlantSettings::validate` refuses what lies
+// between 0 and the lower bound.
+const RECORD_MAX_DURATION_S_ANY: Range = Range::new(0.0, run_limits::RECORD_MAX_DURATION_S.max, "s");
+const RECORD_MAX_BYTES_ANY: Range = Range::new(0.0, run_limits::RECORD_MAX_BYTES.max, "bytes");
 const CB_ANY: Range = Range::new(0.0, 1e8, "N s/m^3 (IDES) or N s/m (INES)");
 
 /// Every parameter, in the order `ros2 param list` shows them (sorted by name).
@@ -126,10 +130,22 @@ pub static PARAMS: &[ParamDef] = &[
     double!("rear.mu", Affects::PLANT, "Rear unsprung mass mur, kg.", phys::MU, true, |s| s.params.vehicle.rear.mu),
     boolean!("record.enabled", Affects::NONE, "Record everything published and received to MCAP.", true, |s| s.record_enabled),
     ParamDef {
+        name: "record.max_bytes",
+        affects: Affects::NONE,
+        ty: ParamType::Integer,
+        description: "Split the recording into parts of about this size at most (a part passes it by less than a chunk), each a whole recording named <record.path stem>_NNNN.mcap; 0: one file. bytes, 0 or [1048576, 1099511627776].",
+        range: Some(RECORD_MAX_BYTES_ANY),
+        choices: &[],
+        read_only: true,
+        get: |s| ParamValue::Integer(s.record_max_bytes),
+        set: Setter::Integer(|s, i| s.record_max_bytes = i),
+    },
+    double!("record.max_duration_s", Affects::NONE, "Split the recording into parts of at most this long (wall time), each a whole recording named <record.path stem>_NNNN.mcap; 0: one file. s, 0 or [1, 1e7].", RECORD_MAX_DURATION_S_ANY, true, |s| s.record_max_duration_s),
+    ParamDef {
         name: "record.path",
         affects: Affects::NONE,
         ty: ParamType::String,
-        description: "MCAP file to record to; empty: recordings/half_car_<UTC time>.mcap.",
+        description: "MCAP file to record to; empty: recordings/<namespace>_<node>_<UTC time>_<pid>.mcap. Never overwritten: a file that exists stops the node.",
         range: None,
         choices: &[],
         read_only: true,

@@ -102,6 +102,10 @@ pub struct PlantSettings {
     pub record_enabled: bool,
     /// Recording file; empty: a timestamped file under `recordings/`.
     pub record_path: String,
+    /// Split the recording into parts of at most this long (wall time), s (0: one file).
+    pub record_max_duration_s: f64,
+    /// Split the recording into parts of at most about this size, bytes (0: one file).
+    pub record_max_bytes: i64,
     pub limits: InputLimits,
     pub files: FileSettings,
     /// Free running or in lockstep with a controller (`sync.*`).
@@ -135,6 +139,8 @@ impl Default for PlantSettings {
             status_period_s: 5.0,
             record_enabled: true,
             record_path: String::new(),
+            record_max_duration_s: 0.0,
+            record_max_bytes: 0,
             limits: InputLimits { max_road_height: 1.0, max_road_slope: 100.0, max_lead_s: 1.0, max_age_s: 1.0, max_actuator_force: 10_000.0 },
             files: FileSettings { roots: ".:recordings".into(), max_bytes: 1 << 30, load_timeout_s: 10.0 },
             sync: Default::default(),
@@ -163,6 +169,9 @@ pub mod limits {
     pub const MAX_ACTUATOR_FORCE: Range = Range::new(1.0, 1e7, "N");
     pub const FILE_MAX_BYTES: Range = Range::new(1024.0, 68_719_476_736.0, "bytes");
     pub const LOAD_TIMEOUT_S: Range = Range::new(0.1, 600.0, "s");
+    /// Parts of a split recording: 0 (one file), or at least the lower bound.
+    pub const RECORD_MAX_DURATION_S: Range = Range::new(1.0, 1e7, "s");
+    pub const RECORD_MAX_BYTES: Range = Range::new(1_048_576.0, 1_099_511_627_776.0, "bytes");
     /// SCHED_FIFO priorities on Linux (0: off).
     pub const RT_PRIORITY: Range = Range::new(0.0, 99.0, "");
 }
@@ -197,6 +206,8 @@ impl PlantSettings {
         limits::MAX_ACTUATOR_FORCE.check("actuator.max_force", l.max_actuator_force)?;
         limits::FILE_MAX_BYTES.check("files.max_bytes", self.files.max_bytes as f64)?;
         limits::LOAD_TIMEOUT_S.check("files.load_timeout_s", self.files.load_timeout_s)?;
+        limits::RECORD_MAX_DURATION_S.check_or_zero("record.max_duration_s", self.record_max_duration_s)?;
+        limits::RECORD_MAX_BYTES.check_or_zero("record.max_bytes", self.record_max_bytes as f64)?;
         self.sync.validate(self.rate_hz)?;
         limits::RT_PRIORITY.check("rt.priority", self.rt.priority as f64)?;
         Ok(())

@@ -453,6 +453,8 @@ mod tests {
                 "files.roots",
                 "lifecycle",
                 "record.enabled",
+                "record.max_bytes",
+                "record.max_duration_s",
                 "record.path",
                 "road.max_age_s",
                 "road.max_height",

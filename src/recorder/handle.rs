@@ -27,7 +27,10 @@ pub struct ChannelId(pub usize);
 /// A snapshot of the recorder's health, for logs and `/diagnostics`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecorderStatus {
+    /// The file being written: the last part of a split recording.
     pub path: PathBuf,
+    /// Files begun: 1, or the parts of a split recording so far.
+    pub parts: u64,
     /// Messages written to the file so far.
     pub written: u64,
     /// Messages dropped because the queue was full.
@@ -74,7 +77,8 @@ impl Recorder {
         let wait_when_full = opts.wait_when_full;
         let shared = Arc::new(Shared::default());
         let mut opts = opts;
-        let mut file = create_file(&opts.path);
+        // The first file: `path`, or its part 0 when split.
+        let mut file = create_file(&opts.split.part_path(&opts.path, 0));
         if opts.number_if_exists {
             let base = opts.path.clone();
             for n in 1..1000 {
@@ -83,15 +87,17 @@ impl Recorder {
                 }
                 let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
                 opts.path = base.with_file_name(format!("{stem}_{n}.mcap"));
-                file = create_file(&opts.path);
+                file = create_file(&opts.split.part_path(&opts.path, 0));
             }
         }
+        let path = opts.split.part_path(&opts.path, 0);
         let file = match file {
             Ok(f) => Ok(f),
-            Err(CreateError::Exists) => return Err(RecorderError::Exists(opts.path.display().to_string())),
+            Err(CreateError::Exists) => return Err(RecorderError::Exists(path.display().to_string())),
             Err(CreateError::Other(e)) => Err(e),
         };
-        let (sh, tp, path, q) = (shared.clone(), topics.clone(), opts.path.clone(), Arc::clone(&queue));
+        *shared.current.lock().unwrap_or_else(|p| p.into_inner()) = path.clone();
+        let (sh, tp, q) = (shared.clone(), topics.clone(), Arc::clone(&queue));
         let thread = std::thread::Builder::new()
             .name("mcap-recorder".into())
             .spawn(move || writer_thread(&opts, file, &tp, &schemas, &q, &sh))
@@ -106,6 +112,8 @@ impl Recorder {
         })
     }
 
+    /// The (first) file: `opts.path`, or its part 0 when split (the current part is in
+    /// [`Recorder::status`]).
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -203,7 +211,8 @@ impl Recorder {
     pub fn status(&self) -> RecorderStatus {
         let s = &self.shared;
         RecorderStatus {
-            path: self.path.clone(),
+            path: s.current_path(),
+            parts: s.parts.load(Ordering::Relaxed).max(1),
             written: s.written.load(Ordering::Relaxed),
             dropped_full: s.dropped_full.load(Ordering::Relaxed),
             dropped_failed: s.dropped_failed.load(Ordering::Relaxed),

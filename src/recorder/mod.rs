@@ -30,7 +30,7 @@ pub mod tap;
 mod writer;
 
 pub use handle::{ChannelId, Recorder, RecorderError, RecorderStatus, RecordingTotals};
-pub use options::{RecorderOptions, Topic};
+pub use options::{RecorderOptions, Split, Topic};
 pub use metadata::Qos;
 pub use paths::{default_path, resolve_path, utc_civil};
 pub use reader::{read, stream, Decode, ReadError, ReadOptions, Recording, Stop, StopKind};

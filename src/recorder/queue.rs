@@ -31,6 +31,7 @@ impl Batch {
     pub(super) fn iter(&self) -> impl Iterator<Item = (&Msg, &[u8])> {
         self.msgs.iter().map(|m| (m, &self.bytes[m.start..m.end]))
     }
+    #[cfg(test)]
     pub(super) fn len(&self) -> usize {
         self.msgs.len()
     }

@@ -20,6 +20,12 @@ pub(super) struct Shared {
     pub(super) dropped_full: AtomicU64,
     pub(super) dropped_failed: AtomicU64,
     pub(super) flushes: AtomicU64,
+    /// Files begun (parts of a split recording; 1 otherwise).
+    pub(super) parts: AtomicU64,
+    /// Bytes handed to the current file so far.
+    part_bytes: AtomicU64,
+    /// The file being written (the last part of a split recording).
+    pub(super) current: Mutex<PathBuf>,
     pub(super) error: Mutex<Option<String>>,
     /// `error` is set (read for every message: no lock).
     has_error: AtomicBool,
@@ -35,6 +41,14 @@ impl Shared {
     }
     pub(super) fn failed(&self) -> bool {
         self.has_error.load(Ordering::Acquire)
+    }
+    pub(super) fn current_path(&self) -> PathBuf {
+        self.current.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+    fn begin_part(&self, path: &Path) {
+        *self.current.lock().unwrap_or_else(|p| p.into_inner()) = path.to_path_buf();
+        self.part_bytes.store(0, Ordering::Relaxed);
+        self.parts.fetch_add(1, Ordering::Relaxed);
     }
 }
 
@@ -71,7 +85,10 @@ impl Write for FailSafeFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         if !self.failed {
             match self.file.write(buf) {
-                Ok(n) => return Ok(n),
+                Ok(n) => {
+                    self.shared.part_bytes.fetch_add(n as u64, Ordering::Relaxed);
+                    return Ok(n);
+                }
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => return Err(e),
                 Err(e) => self.failure("write", e),
             }
@@ -141,18 +158,73 @@ pub(super) enum CreateError {
     Other(String),
 }
 
+/// An open part: the MCAP writer, the channel ids, and what the part holds so far (for its
+/// rosbag2 metadata).
+struct Part {
+    path: PathBuf,
+    writer: McapWriter,
+    channel_ids: Vec<u16>,
+    counts: Vec<u64>,
+    /// First and last log time, ns (`u64::MAX`, 0: no message yet).
+    first: u64,
+    last: u64,
+    /// First log time of the part's own messages (not the repeated ones), ns: where its span
+    /// is measured from (`u64::MAX`: none yet).
+    own_first: u64,
+}
+
+impl Part {
+    fn write(&mut self, channel: usize, header: mcap::records::MessageHeader, data: &[u8]) -> Result<(), String> {
+        let header = mcap::records::MessageHeader { channel_id: self.channel_ids[channel], ..header };
+        self.writer.write_to_known_channel(&header, data).map_err(|e| io_error(&self.path, e))?;
+        self.counts[channel] += 1;
+        self.first = self.first.min(header.log_time);
+        self.last = self.last.max(header.log_time);
+        Ok(())
+    }
+}
+
+/// The messages of the topics repeated at the start of every later part
+/// ([`Topic::repeat_in_parts`]), as written: (channel, header, bytes). At most
+/// [`REPEAT_MAX_BYTES`]: past it the repeat stops for good (parts from then on begin without
+/// those messages, so they read as parts whose parameters are unknown, never as wrong ones).
+#[derive(Default)]
+struct Repeated {
+    messages: Vec<(usize, mcap::records::MessageHeader, Vec<u8>)>,
+    bytes: usize,
+    given_up: bool,
+}
+
+/// 16 MiB: about 100,000 parameter changes.
+const REPEAT_MAX_BYTES: usize = 16 << 20;
+
+impl Repeated {
+    fn keep(&mut self, channel: usize, header: &mcap::records::MessageHeader, data: &[u8]) {
+        if self.given_up {
+            return;
+        }
+        if self.bytes + data.len() > REPEAT_MAX_BYTES {
+            *self = Repeated { given_up: true, ..Default::default() };
+            return;
+        }
+        self.bytes += data.len();
+        self.messages.push((channel, *header, data.to_vec()));
+    }
+}
+
 fn open(
     opts: &RecorderOptions,
+    path: &Path,
     file: File,
     topics: &[Topic],
     schemas: &[String],
     shared: &Arc<Shared>,
-) -> Result<(McapWriter, Vec<u16>), String> {
-    let path = &opts.path;
+) -> Result<Part, String> {
+    shared.begin_part(path);
     let sink = FailSafeFile {
         file,
         shared: shared.clone(),
-        path: path.clone(),
+        path: path.to_path_buf(),
         pos: 0,
         len: 0,
         failed: false,
@@ -190,7 +262,7 @@ fn open(
         );
     }
     w.flush().map_err(|e| io_error(path, e))?;
-    Ok((w, ids))
+    Ok(Part { path: path.to_path_buf(), writer: w, channel_ids: ids, counts: vec![0; topics.len()], first: u64::MAX, last: 0, own_first: u64::MAX })
 }
 
 fn io_error(path: &Path, e: mcap::McapError) -> String {
@@ -224,14 +296,16 @@ pub(super) fn writer_thread(
     let _gone = GoneOnDrop(queue);
     let mut niced = false;
     let mut counts = vec![0u64; topics.len()];
-    let mut opened = match file.and_then(|f| open(opts, f, topics, schemas, shared)) {
-        Ok(w) => Some(w),
+    let mut part_index = 0;
+    let first_path = opts.split.part_path(&opts.path, 0);
+    let mut opened = match file.and_then(|f| open(opts, &first_path, f, topics, schemas, shared)) {
+        Ok(p) => Some(p),
         Err(e) => {
             shared.fail(e);
             None
         }
     };
-    let (mut first, mut last) = (u64::MAX, 0u64);
+    let mut repeated = Repeated::default();
     let mut next_flush = Instant::now() + opts.flush_period;
     let mut dirty = false;
     let mut taken = Vec::new();
@@ -249,31 +323,40 @@ pub(super) fn writer_thread(
             niced = true;
         }
         for batch in &taken {
-            // Once the file failed, stop writing (the sink discards whatever the writer still has).
-            if shared.failed() {
-                opened = None;
-            }
-            let Some((w, ids)) = opened.as_mut() else {
-                shared.dropped_failed.fetch_add(batch.len() as u64, Ordering::Relaxed);
-                continue;
-            };
             let mut written = 0;
             for (m, data) in batch.iter() {
+                // Once the file failed, stop writing (the sink discards whatever the writer still has).
+                if shared.failed() {
+                    opened = None;
+                }
+                let bytes = shared.part_bytes.load(Ordering::Relaxed);
+                if opened.as_ref().is_some_and(|p| opts.split.ends_before(p.own_first, m.log_time, bytes)) {
+                    part_index += 1;
+                    let next = opts.split.part_path(&opts.path, part_index);
+                    opened = next_part(opened.take(), &next, &repeated, opts, topics, schemas, shared);
+                    dirty = false;
+                }
+                let Some(p) = opened.as_mut() else {
+                    shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                };
                 let header = mcap::records::MessageHeader {
-                    channel_id: ids[m.channel],
+                    channel_id: 0, // the part's own id: `Part::write`
                     sequence: counts[m.channel] as u32,
                     log_time: m.log_time,
                     publish_time: m.publish_time,
                 };
-                match w.write_to_known_channel(&header, data) {
+                match p.write(m.channel, header, data) {
                     Ok(()) => {
                         counts[m.channel] += 1;
-                        first = first.min(m.log_time);
-                        last = last.max(m.log_time);
+                        p.own_first = p.own_first.min(m.log_time);
                         written += 1;
+                        if opts.split.is_on() && topics[m.channel].repeat_in_parts {
+                            repeated.keep(m.channel, &header, data);
+                        }
                     }
                     Err(e) => {
-                        shared.fail(io_error(&opts.path, e));
+                        shared.fail(e);
                         shared.dropped_failed.fetch_add(1, Ordering::Relaxed);
                     }
                 }
@@ -282,14 +365,14 @@ pub(super) fn writer_thread(
             shared.written.fetch_add(written, Ordering::Relaxed);
         }
         if Instant::now() >= next_flush {
-            if let (Some((w, _)), true) = (opened.as_mut(), dirty) {
+            if let (Some(p), true) = (opened.as_mut(), dirty) {
                 // Finishing the chunk makes everything so far readable after a crash.
-                match w.flush() {
+                match p.writer.flush() {
                     Ok(()) if !shared.failed() => {
                         shared.flushes.fetch_add(1, Ordering::Relaxed);
                     }
                     Ok(()) => {}
-                    Err(e) => shared.fail(io_error(&opts.path, e)),
+                    Err(e) => shared.fail(io_error(&p.path, e)),
                 }
                 dirty = false;
             }
@@ -302,46 +385,74 @@ pub(super) fn writer_thread(
     if shared.failed() {
         opened = None;
     }
-    if let Some((mut w, _)) = opened {
-        if let Err(e) = close(&mut w, opts, topics, &counts, first, last) {
-            shared.fail(e);
-        }
-        match w.into_inner().into_inner() {
-            Ok(sink) if !sink.failed => {
-                if let Err(e) = sink.file.sync_all() {
-                    shared.fail(format!(
-                        "cannot sync recording {}: {e}",
-                        opts.path.display()
-                    ));
-                }
-            }
-            Ok(_) => {}
-            Err(e) => shared.fail(format!(
-                "cannot write recording {}: {}",
-                opts.path.display(),
-                e.error()
-            )),
-        }
+    if let Some(p) = opened {
+        finish_part(p, topics, shared);
     }
     counts
 }
 
-fn close(
-    w: &mut McapWriter,
+/// Finish the part `done` and begin the one at `next` with the `repeated` messages; `None`
+/// (the error state) if `next` cannot be created (it exists: never overwritten).
+fn next_part(
+    done: Option<Part>,
+    next: &Path,
+    repeated: &Repeated,
     opts: &RecorderOptions,
     topics: &[Topic],
-    counts: &[u64],
-    first: u64,
-    last: u64,
-) -> Result<(), String> {
-    let file_name = opts
+    schemas: &[String],
+    shared: &Arc<Shared>,
+) -> Option<Part> {
+    if let Some(p) = done {
+        finish_part(p, topics, shared);
+    }
+    let file = match create_file(next) {
+        Ok(f) => Ok(f),
+        Err(CreateError::Exists) => Err(format!(
+            "cannot begin the next part of the recording: {} exists already (a recording is never overwritten)",
+            next.display()
+        )),
+        Err(CreateError::Other(e)) => Err(e),
+    };
+    let part = file.and_then(|f| open(opts, next, f, topics, schemas, shared)).and_then(|mut p| {
+        for (channel, header, data) in &repeated.messages {
+            p.write(*channel, *header, data)?;
+        }
+        Ok(p)
+    });
+    match part {
+        Ok(p) => Some(p),
+        Err(e) => {
+            shared.fail(e);
+            None
+        }
+    }
+}
+
+/// Write the part's rosbag2 metadata and summary, and sync the file.
+fn finish_part(mut p: Part, topics: &[Topic], shared: &Shared) {
+    if let Err(e) = close(&mut p, topics) {
+        shared.fail(e);
+    }
+    match p.writer.into_inner().into_inner() {
+        Ok(sink) if !sink.failed => {
+            if let Err(e) = sink.file.sync_all() {
+                shared.fail(format!("cannot sync recording {}: {e}", p.path.display()));
+            }
+        }
+        Ok(_) => {}
+        Err(e) => shared.fail(format!("cannot write recording {}: {}", p.path.display(), e.error())),
+    }
+}
+
+fn close(p: &mut Part, topics: &[Topic]) -> Result<(), String> {
+    let file_name = p
         .path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let stats: Vec<metadata::TopicStats> = topics
         .iter()
-        .zip(counts)
+        .zip(&p.counts)
         .map(|(t, &count)| metadata::TopicStats {
             name: &t.name,
             type_name: t.type_name,
@@ -349,14 +460,13 @@ fn close(
             count,
         })
         .collect();
-    let start = if first == u64::MAX { 0 } else { first };
-    let yaml = metadata::serialized_metadata(&file_name, start, last.max(start), &stats);
+    let start = if p.first == u64::MAX { 0 } else { p.first };
+    let yaml = metadata::serialized_metadata(&file_name, start, p.last.max(start), &stats);
     let meta = mcap::records::Metadata {
         name: "rosbag2".into(),
         metadata: BTreeMap::from([("serialized_metadata".to_string(), yaml)]),
     };
-    w.write_metadata(&meta)
-        .map_err(|e| io_error(&opts.path, e))?;
-    w.finish().map_err(|e| io_error(&opts.path, e))?;
+    p.writer.write_metadata(&meta).map_err(|e| io_error(&p.path, e))?;
+    p.writer.finish().map_err(|e| io_error(&p.path, e))?;
     Ok(())
 }

@@ -73,6 +73,7 @@ impl Tap for RecorderSlot {
 pub struct RecordingPlan {
     pub slot: RecorderSlot,
     pub path: String,
+    pub split: recorder::Split,
     pub fqn: String,
     pub names: TopicNames,
 }
@@ -261,8 +262,7 @@ impl Managed {
         if self.open.is_some() {
             return Ok(());
         }
-        let mut opts = RecorderOptions::new(recorder::resolve_path(&plan.path, &plan.fqn));
-        opts.number_if_exists = plan.path.is_empty();
+        let opts = RecorderOptions::for_node(&plan.path, &plan.fqn, plan.split);
         let rec = recorder::record_topics(opts, &plan.names).map_err(|e| e.to_string())?;
         plan.slot.with(|s| {
             let mut tap = RecorderTap::new(Arc::clone(&rec));
@@ -303,8 +303,12 @@ pub fn finished_line(f: Finished) -> LogLine {
             None => LogLine {
                 level: Level::Info,
                 text: format!(
-                    "recorded {}: {} messages, {} dropped (queue full)",
+                    "recorded {}{}: {} messages, {} dropped (queue full)",
                     totals.status.path.display(),
+                    match totals.status.parts {
+                        1 => String::new(),
+                        n => format!(" (the last of {n} parts)"),
+                    },
                     totals.status.written,
                     totals.status.dropped_full
                 ),

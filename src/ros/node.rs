@@ -77,8 +77,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
         (None, true) if !managed => {
             // The loop makes the tap lossless in sim time as fast as possible (nothing is late
             // there), also after a change of real_time_factor at run time.
-            let mut opts = RecorderOptions::new(recorder::resolve_path(&settings.record_path, &fqn));
-            opts.number_if_exists = settings.record_path.is_empty();
+            let opts = RecorderOptions::for_node(&settings.record_path, &fqn, record_split(&settings));
             Some(recorder::record_topics(opts, &names)?)
         }
         _ => None,
@@ -140,7 +139,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     let params = ParamServer::new(&mut node, &fqn, events, settings.clone(), retune_tx, log_tx.clone(), plant.clock())?;
     let lifecycle = match managed {
         true => {
-            let plan = slot.map(|slot| RecordingPlan { slot, path: settings.record_path.clone(), fqn: fqn.clone(), names: names.clone() });
+            let plan = slot.map(|slot| RecordingPlan { slot, path: settings.record_path.clone(), split: record_split(&settings), fqn: fqn.clone(), names: names.clone() });
             Some(Managed::new(&mut node, &fqn, plan, log_tx.clone())?)
         }
         false => None,
@@ -287,4 +286,9 @@ pub fn topic(node: &Node, full_name: &str, type_name: &str) -> Result<ros2_clien
     let (pkg, ty) = types::split(type_name);
     node.create_topic(&name(full_name)?, MessageTypeName::new(pkg, ty), &dds_io::default_qos())
         .map_err(|e| NodeError::Dds(format!("topic {full_name}: {e:?}")))
+}
+
+/// The recording's parts (`record.max_duration_s`, `record.max_bytes`).
+fn record_split(s: &PlantSettings) -> recorder::Split {
+    recorder::Split { max_duration_ns: (s.record_max_duration_s * 1e9) as u64, max_bytes: s.record_max_bytes.max(0) as u64 }
 }

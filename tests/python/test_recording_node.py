@@ -55,3 +55,47 @@ def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, tmp_path
     assert a["segments"][0]["samples"] > 50 and a["segments"][1]["samples"] > 50
     info = json.loads(half_car("record-info", path, "--json").stdout)
     assert info["complete"] and info["rosbag2_metadata"]
+
+
+def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_node, tmp_path):
+    """record.max_duration_s:=1 on a wall-clock run of about 4 s with a change of front.b,
+    ended by SIGTERM: parts run_0000.mcap, ... each complete on its own for both Python readers
+    and for record-info, spanning at most 1 s of its own messages, beginning with the parameter
+    events so far (so that analyze of any part alone knows the run's parameters), and together
+    every State once (100 Hz stamps, no gap)."""
+    path = tmp_path / "run.mcap"
+    n = start_node("-p", f"record.path:={path}", "-p", "record.max_duration_s:=1.0")
+    spin_for(ros, 1.5)
+    p = Parameter(name="front.b", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=150.0))
+    r = call(ros, SetParametersAtomically, "/half_car/set_parameters_atomically",
+             SetParametersAtomically.Request(parameters=[p])).result
+    assert r.successful, r.reason
+    spin_for(ros, 2.5)
+    assert n.terminate() == 0
+    files = sorted(tmp_path.glob("run*.mcap"))
+    assert [f.name for f in files[:3]] == ["run_0000.mcap", "run_0001.mcap", "run_0002.mcap"], files
+    assert 4 <= len(files) <= 9, files
+    assert not path.exists()
+    assert f"(the last of {len(files)} parts)" in n.log(), n.log()
+    stamps = []
+    for f in files:
+        msgs = mcap_messages(f, validate_crcs=True)
+        assert len(rosbags_messages(f)) == len(msgs)
+        own = [m.log_time for t, _, m, _ in msgs if t != "/parameter_events"]
+        assert max(own) - min(own) < 1_000_000_000, f.name
+        stamps += [ns(d.header.stamp) for t, _, _, d in msgs if t == "/half_car/state"]
+        events = [d for t, _, _, d in msgs if t == "/parameter_events"]
+        # The first event holds every parameter (the run's start), in every part.
+        assert events and len(events[0].new_parameters) > 50, f.name
+        info = json.loads(half_car("record-info", f, "--json").stdout)
+        assert info["complete"] and info["rosbag2_metadata"], f.name
+    # Every part analyses alone from its States and the recorded parameters; the last one knows
+    # of the change made before it.
+    last = json.loads(half_car("analyze", files[-1], "--json").stdout)
+    assert last["source"] == "state" and last["samples"] > 0, last
+    before = [e for e in last["parameters"] if e["t"] <= 0.0]  # t: s since the part's first sample
+    assert len(before) == 2 and before[0]["changes"]["front.b"] == 200.0 and before[1]["changes"] == {"front.b": 150.0}, before
+    assert sum(g["samples"] for g in last["segments"]) == last["samples"]
+    # Across the part boundaries too: increasing (none twice), no gap (States at 100 Hz).
+    steps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert len(stamps) > 300 and min(steps) > 0 and max(steps) < 20_000_000, (min(steps), max(steps))
