@@ -180,10 +180,13 @@ impl DdsIo {
     /// acknowledged: a dropped RustDDS writer leaves at once, and whatever its readers had not
     /// acknowledged yet is lost to them (the last ~3 % of a fast 20 s run here). Only where
     /// writes wait (lossless) and someone listens; ros2-client does not expose the writer's
-    /// wait for acknowledgments, so this waits a bounded `LINGER` (the unacknowledged samples
-    /// are at most one send window: milliseconds on one host).
+    /// wait for acknowledgments, so this waits a bounded `LINGER`. The unacknowledged samples
+    /// are at most one send window, but a window written in a burst overflows the socket
+    /// buffers, and what was lost is repaired only on the reader's answer to a heartbeat (every
+    /// 100 ms while samples are unacknowledged): with 0.5 s, 1 run in 3 of 2000 States at 16x
+    /// real time lost its last 3-20 % on a loaded machine (`test_sim_time_lossless.py`).
     pub fn linger(&mut self) {
-        const LINGER: std::time::Duration = std::time::Duration::from_millis(500);
+        const LINGER: std::time::Duration = std::time::Duration::from_secs(2);
         if self.wait_until.is_none() {
             return;
         }
