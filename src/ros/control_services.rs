@@ -7,7 +7,8 @@
 
 use super::loop_handle::{LoopHandle, Pending, DEPTH};
 use super::managed::Managed;
-use super::param_server::service;
+use super::graph::Matches;
+use super::service::Service;
 use super::NodeError;
 use crate::interface::control::{ResetRequest, ResetResponse, StepRequest, StepResponse};
 use crate::interface::samples::state_of;
@@ -15,7 +16,7 @@ use crate::plant_loop::{Answer, Command, Forces};
 use crate::recorder::Recorder;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::service::RmwRequestId;
-use ros2_client::{Message, Node, Server};
+use ros2_client::{Message, Node};
 use ros2_interfaces_jazzy_serde::std_srvs::srv::{TriggerRequest, TriggerResponse};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -37,10 +38,10 @@ enum Call {
 /// The four control services, the managed-node services when `lifecycle`, and the calls
 /// waiting for the loop.
 pub struct ControlServices {
-    step: Server<StepRequest, StepResponse>,
-    reset: Server<ResetRequest, ResetResponse>,
-    pause: Server<TriggerRequest, TriggerResponse>,
-    resume: Server<TriggerRequest, TriggerResponse>,
+    step: Service<StepRequest, StepResponse>,
+    reset: Service<ResetRequest, ResetResponse>,
+    pause: Service<TriggerRequest, TriggerResponse>,
+    resume: Service<TriggerRequest, TriggerResponse>,
     managed: Option<Managed>,
     handle: LoopHandle,
     waiting: Vec<(Call, Pending)>,
@@ -59,12 +60,12 @@ pub fn step_command(req: &StepRequest) -> Result<(u32, Forces), String> {
 }
 
 impl ControlServices {
-    pub fn new(node: &mut Node, fqn: &str, handle: LoopHandle, managed: Option<Managed>) -> Result<ControlServices, NodeError> {
+    pub fn new(node: &mut Node, matches: &Matches, fqn: &str, handle: LoopHandle, managed: Option<Managed>) -> Result<ControlServices, NodeError> {
         Ok(ControlServices {
-            step: service(node, &format!("{fqn}/step"), "half_car_msgs", "Step", DEPTH)?,
-            reset: service(node, &format!("{fqn}/reset"), "half_car_msgs", "Reset", DEPTH)?,
-            pause: service(node, &format!("{fqn}/pause"), "std_srvs", "Trigger", DEPTH)?,
-            resume: service(node, &format!("{fqn}/resume"), "std_srvs", "Trigger", DEPTH)?,
+            step: Service::new(node, matches, &format!("{fqn}/step"), "half_car_msgs", "Step", DEPTH, DEPTH)?,
+            reset: Service::new(node, matches, &format!("{fqn}/reset"), "half_car_msgs", "Reset", DEPTH, DEPTH)?,
+            pause: Service::new(node, matches, &format!("{fqn}/pause"), "std_srvs", "Trigger", DEPTH, DEPTH)?,
+            resume: Service::new(node, matches, &format!("{fqn}/resume"), "std_srvs", "Trigger", DEPTH, DEPTH)?,
             managed,
             handle,
             waiting: Vec::new(),

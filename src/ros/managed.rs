@@ -13,7 +13,8 @@
 //! One transition at a time: while one is in its transition state no other can be asked for.
 
 use super::loop_handle::{LoopHandle, Pending, DEPTH};
-use super::param_server::service;
+use super::graph::Matches;
+use super::service::Service;
 use super::NodeError;
 use crate::interface::lifecycle::{self as lc, Edge, Outcome, StateId};
 use crate::interface::{Tap, Tapped, TopicNames};
@@ -21,7 +22,7 @@ use crate::plant_loop::{Command, Level, LogLine};
 use crate::recorder::{self, Finished, Recorder, RecorderOptions, RecorderTap};
 use ros2_client::dds::rustdds::mio1::{Interest, Poll, Token};
 use ros2_client::service::RmwRequestId;
-use ros2_client::{MessageTypeName, Node, Publisher, Server};
+use ros2_client::{MessageTypeName, Node, Publisher};
 use ros2_interfaces_jazzy_serde::lifecycle_msgs::msg::TransitionEvent;
 use ros2_interfaces_jazzy_serde::lifecycle_msgs::srv::*;
 use std::sync::mpsc::Sender;
@@ -85,12 +86,12 @@ struct InProgress {
 }
 
 pub struct Managed {
-    change: Server<ChangeStateRequest, ChangeStateResponse>,
-    get_state: Server<GetStateRequest, GetStateResponse>,
-    states: Server<GetAvailableStatesRequest, GetAvailableStatesResponse>,
-    transitions: Server<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>,
+    change: Service<ChangeStateRequest, ChangeStateResponse>,
+    get_state: Service<GetStateRequest, GetStateResponse>,
+    states: Service<GetAvailableStatesRequest, GetAvailableStatesResponse>,
+    transitions: Service<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>,
     /// Of type `GetAvailableTransitions`, as in rcl_lifecycle (there is no GetTransitionGraph).
-    graph: Server<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>,
+    graph: Service<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>,
     events: Publisher<TransitionEvent>,
     state: StateId,
     in_progress: Option<InProgress>,
@@ -100,7 +101,7 @@ pub struct Managed {
 }
 
 impl Managed {
-    pub fn new(node: &mut Node, fqn: &str, plan: Option<RecordingPlan>, log: Sender<LogLine>) -> Result<Managed, NodeError> {
+    pub fn new(node: &mut Node, matches: &Matches, fqn: &str, plan: Option<RecordingPlan>, log: Sender<LogLine>) -> Result<Managed, NodeError> {
         let name = format!("{fqn}/transition_event");
         let t = node
             .create_topic(&super::dds_io::name(&name)?, MessageTypeName::new("lifecycle_msgs", "TransitionEvent"), &super::dds_io::default_qos())
@@ -110,11 +111,11 @@ impl Managed {
             .map_err(|e| NodeError::Dds(format!("cannot create publisher: {e:?}")))?;
         let srv = |name: &str| format!("{fqn}/{name}");
         Ok(Managed {
-            change: service(node, &srv("change_state"), "lifecycle_msgs", "ChangeState", DEPTH)?,
-            get_state: service(node, &srv("get_state"), "lifecycle_msgs", "GetState", DEPTH)?,
-            states: service(node, &srv("get_available_states"), "lifecycle_msgs", "GetAvailableStates", DEPTH)?,
-            transitions: service(node, &srv("get_available_transitions"), "lifecycle_msgs", "GetAvailableTransitions", DEPTH)?,
-            graph: service(node, &srv("get_transition_graph"), "lifecycle_msgs", "GetAvailableTransitions", DEPTH)?,
+            change: Service::new(node, matches, &srv("change_state"), "lifecycle_msgs", "ChangeState", DEPTH, DEPTH)?,
+            get_state: Service::new(node, matches, &srv("get_state"), "lifecycle_msgs", "GetState", DEPTH, DEPTH)?,
+            states: Service::new(node, matches, &srv("get_available_states"), "lifecycle_msgs", "GetAvailableStates", DEPTH, DEPTH)?,
+            transitions: Service::new(node, matches, &srv("get_available_transitions"), "lifecycle_msgs", "GetAvailableTransitions", DEPTH, DEPTH)?,
+            graph: Service::new(node, matches, &srv("get_transition_graph"), "lifecycle_msgs", "GetAvailableTransitions", DEPTH, DEPTH)?,
             events,
             state: lc::UNCONFIGURED,
             in_progress: None,

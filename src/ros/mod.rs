@@ -1,6 +1,7 @@
 //! The ROS 2 adapter (ros2-client): the command line as rclcpp takes it ([`args`]), the loop's
 //! transport on DDS ([`dds_io`]) with its wait on deadline or input ([`input_wait`]), the
-//! parameter services ([`param_server`]), the opt-in real-time mode ([`rt`]), the services that
+//! parameter services ([`param_server`]) on servers whose replies wait to be deliverable
+//! ([`service`]), the opt-in real-time mode ([`rt`]), the services that
 //! drive the loop ([`control_services`]: step, reset, pause, resume) and the managed node
 //! ([`managed`], lifecycle), and the node
 //! assembled ([`node`]). A thin layer: the
@@ -17,6 +18,7 @@ pub mod node;
 pub mod param_server;
 mod param_tally;
 pub mod rt;
+pub mod service;
 
 use crate::config::{NeedsSamples, SetError};
 use crate::io::ProfileError;

@@ -135,25 +135,27 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     let events = node
         .create_publisher(&events_topic, Some(dds_io::qos(crate::interface::Qos::PARAMETER_EVENTS)))
         .map_err(pe)?;
-    let handle = LoopHandle::new(retune_tx.clone(), nudge);
-    let params = ParamServer::new(&mut node, &fqn, events, settings.clone(), retune_tx, log_tx.clone(), plant.clock())?;
-    let lifecycle = match managed {
-        true => {
-            let plan = slot.map(|slot| RecordingPlan { slot, path: settings.record_path.clone(), split: record_split(&settings), fqn: fqn.clone(), names: names.clone() });
-            Some(Managed::new(&mut node, &fqn, plan, log_tx.clone())?)
-        }
-        false => None,
-    };
-    let control = ControlServices::new(&mut node, &fqn, handle, lifecycle)?;
-    params.announce(parameters::all(&settings), Vec::new());
-
     let graph = {
         let log = log_tx.clone();
-        GraphWatcher::start(&context, &mut node, move |text| {
+        GraphWatcher::follow(&context, move |text| {
             let _ = log.send(LogLine { level: Level::Warn, text });
         })?
     };
-    plant.transport_mut().attach(graph.matches());
+    let matches = graph.matches();
+    let handle = LoopHandle::new(retune_tx.clone(), nudge);
+    let params = ParamServer::new(&mut node, &matches, &fqn, events, settings.clone(), retune_tx, log_tx.clone(), plant.clock())?;
+    let lifecycle = match managed {
+        true => {
+            let plan = slot.map(|slot| RecordingPlan { slot, path: settings.record_path.clone(), split: record_split(&settings), fqn: fqn.clone(), names: names.clone() });
+            Some(Managed::new(&mut node, &matches, &fqn, plan, log_tx.clone())?)
+        }
+        false => None,
+    };
+    let control = ControlServices::new(&mut node, &matches, &fqn, handle, lifecycle)?;
+    params.announce(parameters::all(&settings), Vec::new());
+
+    super::graph::announce(&mut node)?;
+    plant.transport_mut().attach(matches);
     let param_stop = Arc::new(AtomicBool::new(false));
     let param_thread = {
         let s = Arc::clone(&param_stop);

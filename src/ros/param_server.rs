@@ -13,7 +13,6 @@
 //! is loaded on a thread of its own within `files.load_timeout_s`: meanwhile gets, lists and
 //! describes are answered, and sets wait their turn.
 
-use super::dds_io::qos;
 use super::param_tally::Tally;
 use super::NodeError;
 use crate::config::{Affects, Change, PlantSettings, RoadSource};
@@ -21,7 +20,9 @@ use crate::road::RoadSamples;
 use crate::interface::{parameters, time_of_ns, Time};
 use crate::plant_loop::{Command, Level, LogLine, Retune, SharedClock};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
-use ros2_client::{Message, Node, Publisher, Server, ServiceMapping, ServiceTypeName};
+use super::graph::Matches;
+use super::service::Service;
+use ros2_client::{Message, Node, Publisher};
 use ros2_interfaces_jazzy_serde::rcl_interfaces::msg::{Parameter, ParameterEvent, SetParametersResult};
 use ros2_interfaces_jazzy_serde::rcl_interfaces::srv::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -88,12 +89,12 @@ struct Loading {
 
 /// The six parameter services and the event publisher.
 pub struct ParamServer {
-    describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
-    get_types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
-    get: Server<GetParametersRequest, GetParametersResponse>,
-    list: Server<ListParametersRequest, ListParametersResponse>,
-    set: Server<SetParametersRequest, SetParametersResponse>,
-    set_atomic: Server<SetParametersAtomicallyRequest, SetParametersAtomicallyResponse>,
+    describe: Service<DescribeParametersRequest, DescribeParametersResponse>,
+    get_types: Service<GetParameterTypesRequest, GetParameterTypesResponse>,
+    get: Service<GetParametersRequest, GetParametersResponse>,
+    list: Service<ListParametersRequest, ListParametersResponse>,
+    set: Service<SetParametersRequest, SetParametersResponse>,
+    set_atomic: Service<SetParametersAtomicallyRequest, SetParametersAtomicallyResponse>,
     events: Publisher<ParameterEvent>,
     fqn: String,
     settings: PlantSettings,
@@ -111,31 +112,11 @@ pub struct ParamServer {
     lost_told: (u64, Instant),
 }
 
-fn create_server<Req, Resp>(node: &mut Node, fqn: &str, srv: &str, ty: &str) -> Result<Server<Req, Resp>, NodeError>
-where
-    Req: Message + Clone + 'static,
-    Resp: Message + 'static,
-{
-    let q = |depth| qos(crate::interface::Qos { reliable: true, transient_local: false, depth });
-    node.create_server(ServiceMapping::Enhanced, &super::dds_io::name(&format!("{fqn}/{srv}"))?, &ServiceTypeName::new("rcl_interfaces", ty), q(REQUEST_DEPTH), q(SERVICE_DEPTH))
-        .map_err(|e| NodeError::Dds(format!("cannot create service {fqn}/{srv}: {e:?}")))
-}
-
-/// A service `name` of type `pkg/srv/ty` that keeps up to `depth` requests and replies (reliable).
-pub fn service<Req, Resp>(node: &mut Node, name: &str, pkg: &str, ty: &str, depth: u32) -> Result<Server<Req, Resp>, NodeError>
-where
-    Req: Message + Clone + 'static,
-    Resp: Message + 'static,
-{
-    let q = qos(crate::interface::Qos { reliable: true, transient_local: false, depth });
-    node.create_server(ServiceMapping::Enhanced, &super::dds_io::name(name)?, &ServiceTypeName::new(pkg, ty), q.clone(), q)
-        .map_err(|e| NodeError::Dds(format!("cannot create service {name}: {e:?}")))
-}
-
 impl ParamServer {
     /// The services of node `fqn` on `node`, publishing events on `events`.
     pub fn new(
         node: &mut Node,
+        matches: &Matches,
         fqn: &str,
         events: Publisher<ParameterEvent>,
         settings: PlantSettings,
@@ -144,12 +125,12 @@ impl ParamServer {
         clock: Arc<SharedClock>,
     ) -> Result<ParamServer, NodeError> {
         Ok(ParamServer {
-            describe: create_server(node, fqn, "describe_parameters", "DescribeParameters")?,
-            get_types: create_server(node, fqn, "get_parameter_types", "GetParameterTypes")?,
-            get: create_server(node, fqn, "get_parameters", "GetParameters")?,
-            list: create_server(node, fqn, "list_parameters", "ListParameters")?,
-            set: create_server(node, fqn, "set_parameters", "SetParameters")?,
-            set_atomic: create_server(node, fqn, "set_parameters_atomically", "SetParametersAtomically")?,
+            describe: Service::new(node, matches, &format!("{fqn}/describe_parameters"), "rcl_interfaces", "DescribeParameters", REQUEST_DEPTH, SERVICE_DEPTH)?,
+            get_types: Service::new(node, matches, &format!("{fqn}/get_parameter_types"), "rcl_interfaces", "GetParameterTypes", REQUEST_DEPTH, SERVICE_DEPTH)?,
+            get: Service::new(node, matches, &format!("{fqn}/get_parameters"), "rcl_interfaces", "GetParameters", REQUEST_DEPTH, SERVICE_DEPTH)?,
+            list: Service::new(node, matches, &format!("{fqn}/list_parameters"), "rcl_interfaces", "ListParameters", REQUEST_DEPTH, SERVICE_DEPTH)?,
+            set: Service::new(node, matches, &format!("{fqn}/set_parameters"), "rcl_interfaces", "SetParameters", REQUEST_DEPTH, SERVICE_DEPTH)?,
+            set_atomic: Service::new(node, matches, &format!("{fqn}/set_parameters_atomically"), "rcl_interfaces", "SetParametersAtomically", REQUEST_DEPTH, SERVICE_DEPTH)?,
             events,
             fqn: fqn.to_string(),
             settings,
@@ -409,7 +390,7 @@ impl ParamServer {
 
 /// Answer the requests of `id`'s client that were lost before it (see `Tally`) with `refusal`
 /// (a set: refused with `CommitError::Lost`; the others: answered empty).
-fn answer_lost<Req: Message + 'static, Resp: Message + 'static>(server: &Server<Req, Resp>, tally: &mut Tally, id: &SetId, refusal: impl Fn() -> Resp) {
+fn answer_lost<Req: Message + 'static, Resp: Message + 'static>(server: &Service<Req, Resp>, tally: &mut Tally, id: &SetId, refusal: impl Fn() -> Resp) {
     for lost in tally.took(id) {
         let sent = server.send_response(lost, refusal());
         tally.sent(&sent);
