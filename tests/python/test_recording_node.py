@@ -13,6 +13,13 @@ from _recording import half_car, mcap_messages, ns, rosbags_messages
 RMS = ["bva_rms", "bpa_rms", "sdf_rms", "sdr_rms", "dtlf_rms", "dtlr_rms"]
 
 
+def _set_front_b(ros, value):
+    p = Parameter(name="front.b", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+    r = call(ros, SetParametersAtomically, "/half_car/set_parameters_atomically",
+             SetParametersAtomically.Request(parameters=[p])).result
+    assert r.successful, r.reason
+
+
 def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
     path = tmp_path / "det.mcap"
     n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
@@ -35,10 +42,7 @@ def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, tmp_path
     path = tmp_path / "wall.mcap"
     n = start_node("-p", f"record.path:={path}")
     spin_for(ros, 1.0)
-    p = Parameter(name="front.b", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=150.0))
-    r = call(ros, SetParametersAtomically, "/half_car/set_parameters_atomically",
-             SetParametersAtomically.Request(parameters=[p])).result
-    assert r.successful, r.reason
+    _set_front_b(ros, 150.0)
     spin_for(ros, 1.0)
     assert n.terminate() == 0
     time.sleep(0.1)
@@ -66,10 +70,7 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     path = tmp_path / "run.mcap"
     n = start_node("-p", f"record.path:={path}", "-p", "record.max_duration_s:=1.0")
     spin_for(ros, 1.5)
-    p = Parameter(name="front.b", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=150.0))
-    r = call(ros, SetParametersAtomically, "/half_car/set_parameters_atomically",
-             SetParametersAtomically.Request(parameters=[p])).result
-    assert r.successful, r.reason
+    _set_front_b(ros, 150.0)
     spin_for(ros, 2.5)
     assert n.terminate() == 0
     files = sorted(tmp_path.glob("run*.mcap"))
