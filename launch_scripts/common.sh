@@ -35,6 +35,14 @@ in_net() {
       wait "$group" 2>/dev/null && rc=0 || rc=$?
       running && sleep 0.1
     done
+    # A wait cut short by the signal says 128+signal; if the child ended meanwhile (bash reaped
+    # it, so "running" is false) its own status is still there for one more wait (127: there
+    # is none, the status above was the child's).
+    if [ "$rc" -gt 128 ]; then
+      local last=0
+      wait "$group" 2>/dev/null || last=$?
+      [ "$last" -ne 127 ] && rc=$last
+    fi
     exit "$rc"
   else
     exec bash "$here/tests/netns.sh" bash -c "$1" launch "${script_args[@]}"
