@@ -1,0 +1,48 @@
+"""The node after a stop and continue (Ctrl-Z and fg, kill -STOP / -CONT, a debugger attaching).
+
+epoll_wait fails with EINTR after such a stop even without signal handlers (signal(7)); RustDDS
+0.15.1 ended both of its event loops on it, and the node went on running with no DDS at all.
+vendor/rustdds carries the fix (PATCHES.md there)."""
+
+import os
+import signal
+import time
+
+from conftest import call, stamp_s
+from half_car_msgs.msg import State
+from rcl_interfaces.srv import GetParameters
+
+
+def dds_threads(pid):
+    names = []
+    for t in os.listdir(f"/proc/{pid}/task"):
+        try:
+            names.append(open(f"/proc/{pid}/task/{t}/comm").read().strip())
+        except FileNotFoundError:
+            pass
+    return sorted(n for n in names if n.startswith("RustDDS"))
+
+
+def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect):
+    n = start_node()
+    pid = n.proc.pid
+    before = dds_threads(pid)
+    assert len(before) == 2, before   # the participant's event loop and discovery
+    s = collect(State, "/half_car/state", depth=1000)
+    assert s.wait(20, 10.0), "no state before the stop"
+    # Ctrl-Z then fg, and a plain kill -STOP / -CONT.
+    for stop in (signal.SIGTSTP, signal.SIGSTOP):
+        os.kill(pid, stop)
+        time.sleep(1.0)
+        os.kill(pid, signal.SIGCONT)
+        time.sleep(0.5)
+        assert dds_threads(pid) == before, f"after {stop.name}: DDS threads {dds_threads(pid)}, were {before}"
+        s.msgs.clear()
+        assert s.wait(50, 10.0), f"after {stop.name} and SIGCONT: {len(s.msgs)} states in 10 s"
+        # The stream goes on in simulated time (no gap bigger than the stop's length).
+        t = [stamp_s(m.header.stamp) for m in s.msgs]
+        assert all(b > a for a, b in zip(t, t[1:])), "states out of order"
+    # The services answer too.
+    r = call(ros, GetParameters, "/half_car/get_parameters", GetParameters.Request(names=["front.b"]), timeout=10.0)
+    assert len(r.values) == 1 and r.values[0].double_value > 0.0
+    assert n.terminate() == 0, n.log()
