@@ -8,7 +8,8 @@ import os
 import signal
 import time
 
-from conftest import call, stamp_s
+from conftest import call, counted, stamp_s
+from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import State
 from rcl_interfaces.srv import GetParameters
 
@@ -29,6 +30,7 @@ def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect)
     before = dds_threads(pid)
     assert len(before) == 2, before   # the participant's event loop and discovery
     s = collect(State, "/half_car/state", depth=1000)
+    d = collect(DiagnosticArray, "/diagnostics")
     assert s.wait(20, 10.0), "no state before the stop"
     # Ctrl-Z then fg, and a plain kill -STOP / -CONT.
     for stop in (signal.SIGTSTP, signal.SIGSTOP):
@@ -42,6 +44,8 @@ def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect)
         # The stream goes on in simulated time (no gap bigger than the stop's length).
         t = [stamp_s(m.header.stamp) for m in s.msgs]
         assert all(b > a for a, b in zip(t, t[1:])), "states out of order"
+    # Two stops of 1 s at 1 kHz: the missed time is left out (counted), not integrated in a burst.
+    assert counted(ros, d, "skipped_steps", 1500) >= 1500
     # The services answer too.
     r = call(ros, GetParameters, "/half_car/get_parameters", GetParameters.Request(names=["front.b"]), timeout=10.0)
     assert len(r.values) == 1 and r.values[0].double_value > 0.0
