@@ -5,7 +5,7 @@
 //! Threads: the integration loop (owns the plant, publishes and takes messages: DDS writes are
 //! queued to RustDDS's own event thread, takes read its cache, neither waits on the network);
 //! the parameter thread (serves the six services, validates, publishes /parameter_events,
-//! builds new roads incl. file reads); the spinner (discovery); main (signals, log lines).
+//! builds new roads incl. file reads); the spinner (discovery); main (signals, log lines, returning freed memory).
 
 use super::args::RosArgs;
 use super::dds_io::{self, DdsIo};
@@ -23,11 +23,12 @@ use ros2_client::log::LogLevel;
 use ros2_client::rosout::RosoutRaw;
 use super::dds_io::name;
 use super::graph::GraphWatcher;
+use super::heap_trim::HeapTrim;
 use ros2_client::{Context, ContextOptions, MessageTypeName, Node, NodeName, NodeOptions};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::channel;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Settings from the embedded defaults and the command line (files, then `-p`, in order).
 pub fn settings_from_args(a: &RosArgs) -> Result<PlantSettings, NodeError> {
@@ -226,11 +227,14 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     if let Some(e) = wake_error {
         emit(LogLine { level: Level::Warn, text: format!("inputs are taken at the next tick only (cannot wait on them: {e})") });
     }
-    // Main thread: relay log lines until the loop ends (signal or stop_after_s).
+    // Main thread: relay log lines until the loop ends (signal or stop_after_s), and give
+    // freed memory back to the OS now and then.
+    let mut heap_trim = HeapTrim::new(Instant::now());
     while !loop_thread.is_finished() {
         if let Ok(l) = log_rx.recv_timeout(Duration::from_millis(50)) {
             emit(l);
         }
+        heap_trim.tick(Instant::now());
     }
     stop.store(true, Ordering::Relaxed);
     let stats = loop_thread.join().map_err(|_| NodeError::Panicked)?;

@@ -1,0 +1,61 @@
+//! Freed heap memory handed back to the OS at a fixed period (glibc's `malloc_trim`).
+//!
+//! glibc keeps the pages of freed chunks resident in its arenas: a long run's resident memory
+//! then creeps with fragmentation (each recording part's chunk index and buffers are freed when
+//! it ends, the holes stay) although the memory in use does not. In a soak, one `malloc_trim(0)`
+//! after 14 min took the node's RSS from 21.2 to 17.4 MiB while the bytes in use stayed at
+//! 11.7 MB (docs/ros_node.md, "Soak"). The main thread calls it: it holds no lock the loop
+//! waits for and is not niced (a trim holds each arena's lock in turn; a preempted low-priority
+//! holder would keep the loop's allocations waiting).
+
+use std::time::{Duration, Instant};
+
+/// How often: rarely enough that its arena locks (well under a millisecond) are not seen in
+/// the loop's lateness, often enough that a finished part's memory goes back within a minute.
+pub const PERIOD: Duration = Duration::from_secs(60);
+
+/// Trims once per period when [`HeapTrim::tick`] is called.
+pub struct HeapTrim {
+    next: Instant,
+}
+
+impl HeapTrim {
+    pub fn new(now: Instant) -> Self {
+        HeapTrim { next: now + PERIOD }
+    }
+
+    /// Trim if a period has passed since the last trim; true if it did.
+    pub fn tick(&mut self, now: Instant) -> bool {
+        if now < self.next {
+            return false;
+        }
+        self.next = now + PERIOD;
+        trim();
+        true
+    }
+}
+
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn trim() {
+    // SAFETY: malloc_trim has no preconditions; it only releases free memory.
+    unsafe { libc::malloc_trim(0) };
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn trim() {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trims_once_per_period() {
+        let t0 = Instant::now();
+        let mut h = HeapTrim::new(t0);
+        assert!(!h.tick(t0));
+        assert!(!h.tick(t0 + PERIOD - Duration::from_millis(1)));
+        assert!(h.tick(t0 + PERIOD));
+        assert!(!h.tick(t0 + PERIOD + Duration::from_secs(1)));
+        assert!(h.tick(t0 + 2 * PERIOD + Duration::from_secs(1)));
+    }
+}
