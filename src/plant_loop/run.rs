@@ -207,11 +207,13 @@ impl<T: Transport> PlantLoop<T> {
                     // subscribers; the steps left out are counted.
                     let behind = target.saturating_sub(self.sim.steps());
                     if self.rebase_pace || behind > max_burst(self.sim.dt()) {
-                        self.counters.skipped_steps += behind.saturating_sub(1);
+                        self.counters.skipped_steps += behind;
                         self.rebase_pace = false;
+                        // This tick is tick 0 of the new pace, as after a command: its first
+                        // step is due one period on. (Taking one step now on a pacer that
+                        // starts now had the plant a period behind its pace from then on.)
                         epoch = self.pace_epoch(tick.now_ns);
-                        epoch.steps0 = epoch.steps0.saturating_sub(1);
-                        target = epoch.steps0 + 1;
+                        target = epoch.steps0;
                         last_wake = None;
                         if !self.settings.sim_time {
                             self.follow_system_clock(epoch.mono_at_sim_zero());

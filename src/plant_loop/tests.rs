@@ -421,10 +421,12 @@ fn a_diverged_plant_is_reset_to_rest_and_runs_on() {
 
 #[test]
 fn a_stall_of_the_loop_is_not_followed_by_a_burst_of_steps() {
-    // Paced at 1 kHz; the transport's wait stalls 0.5 s once, after 50 states: the plant must
-    // not then run the 500 missed steps in one burst (it skips them and counts them). Only lower
+    // Paced at 100 Hz; the transport's wait stalls 0.5 s once, after 50 states: the plant must
+    // not then run the 50 missed steps in one burst (it skips them and counts them). Only lower
     // bounds on wall time are asserted, which a loaded machine cannot break: the 100 states after
-    // the stall take at least 0.08 s of pacing, where a burst would take microseconds.
+    // the stall take at least 0.5 s of pacing, where a burst would take microseconds. And the
+    // pace starts afresh on the step grid: simulated time keeps up with the new pace (a drift
+    // of one whole period, -10 ms, stayed after every stall once).
     struct Stalling {
         io: FakeIo,
         stalled_at: Option<std::time::Instant>,
@@ -451,16 +453,21 @@ fn a_stall_of_the_loop_is_not_followed_by_a_burst_of_steps() {
     }
     let mut s = fast(0.0);
     s.real_time_factor = 1.0;
+    s.rate_hz = 100.0;
     s.publish_rate_hz = s.rate_hz;
     let (log, _rx) = channel();
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     let io = Stalling { io: FakeIo::default(), stalled_at: None, paced_s: None, stop: std::sync::Arc::clone(&stop) };
     let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), io, names(), "t", log);
     let (_tx, rx) = channel();
-    lp.run(&rx, &stop);
+    let sum = lp.run(&rx, &stop);
     let paced_s = lp.transport_mut().paced_s.expect("the loop stopped before 150 states");
-    assert!(lp.counters.skipped_steps >= 300, "skipped {}", lp.counters.skipped_steps);
-    assert!(paced_s >= 0.08, "100 states {paced_s} s after the stall: a burst");
+    assert!(lp.counters.skipped_steps >= 40, "skipped {}", lp.counters.skipped_steps);
+    assert!(paced_s >= 0.5, "100 states {paced_s} s after the stall: a burst");
+    // The drift is read at the wake-up, so it is minus that wake-up's lateness (well under half
+    // a period) when the plant is on its pace, one period less when it lags a step.
+    let drift = sum.drift_s.expect("a paced run has a drift");
+    assert!(drift > -0.5 / s.rate_hz && drift < 0.5 / s.rate_hz, "drift {drift} s after the stall");
 }
 
 #[test]
