@@ -1,4 +1,6 @@
-//! Freed heap memory handed back to the OS at a fixed period (glibc's `malloc_trim`).
+//! Freed heap memory handed back to the OS (glibc's `malloc_trim`): once a period, and soon
+//! after a layer that has just freed much of it asks ([`request`]; the recorder does when a
+//! part of a recording ends).
 //!
 //! glibc keeps the pages of freed chunks resident in its arenas: a long run's resident memory
 //! then creeps with fragmentation (each recording part's chunk index and buffers are freed when
@@ -8,13 +10,22 @@
 //! waits for and is not niced (a trim holds each arena's lock in turn; a preempted low-priority
 //! holder would keep the loop's allocations waiting).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Ask for a trim at the next [`HeapTrim::tick`] (within 50 ms in the node), e.g. after
+/// freeing a finished part's index: before new allocations land among the freed pages.
+pub fn request() {
+    REQUESTED.store(true, Ordering::Relaxed);
+}
 
 /// How often: rarely enough that its arena locks (well under a millisecond) are not seen in
 /// the loop's lateness, often enough that a finished part's memory goes back within a minute.
 pub const PERIOD: Duration = Duration::from_secs(60);
 
-/// Trims once per period when [`HeapTrim::tick`] is called.
+/// Trims once per period, or when [`request`]ed, as [`HeapTrim::tick`] is called.
 pub struct HeapTrim {
     next: Instant,
 }
@@ -24,9 +35,9 @@ impl HeapTrim {
         HeapTrim { next: now + PERIOD }
     }
 
-    /// Trim if a period has passed since the last trim; true if it did.
+    /// Trim if a period has passed since the last trim or a trim was requested; true if it did.
     pub fn tick(&mut self, now: Instant) -> bool {
-        if now < self.next {
+        if now < self.next && !REQUESTED.swap(false, Ordering::Relaxed) {
             return false;
         }
         self.next = now + PERIOD;
@@ -57,5 +68,11 @@ mod tests {
         assert!(h.tick(t0 + PERIOD));
         assert!(!h.tick(t0 + PERIOD + Duration::from_secs(1)));
         assert!(h.tick(t0 + 2 * PERIOD + Duration::from_secs(1)));
+        // A request trims at the next tick, once, and starts the period afresh.
+        let t1 = t0 + 2 * PERIOD + Duration::from_secs(2);
+        request();
+        assert!(h.tick(t1));
+        assert!(!h.tick(t1));
+        assert!(!h.tick(t1 + PERIOD - Duration::from_millis(1)));
     }
 }

@@ -16,6 +16,7 @@
 //! - [`optimize`]: generic GA and NSGA-II; [`tuning`]: the suspension tuning problem.
 //! - [`interface`]: messages, CDR, topics, parameter vocabulary, the message tap (no transport).
 //! - [`clock`]: OS clocks and the absolute-deadline pacer (a leaf).
+//! - [`heap`]: freed heap memory handed back to the OS (a leaf).
 //! - [`plant_loop`]: the live plant loop (pacing, inputs, publication, health), transport-free.
 //! - [`recorder`]: MCAP recording in the rosbag2 conventions and reading it back.
 //! - [`analysis`]: RMS of recordings per window and per parameter segment.
@@ -28,6 +29,7 @@ pub mod analysis;
 pub mod clock;
 pub mod config;
 pub mod frequency_response;
+pub mod heap;
 pub mod integrate;
 pub mod interface;
 pub mod io;

@@ -404,6 +404,9 @@ fn next_part(
 ) -> Option<Part> {
     if let Some(p) = done {
         finish_part(p, topics, shared);
+        // Its chunk index (about 200 bytes a chunk) is free now: back to the OS before the next
+        // part's allocations land among the freed pages (measured: docs/ros_node.md, "Soak").
+        crate::heap::request();
     }
     let file = match create_file(next) {
         Ok(f) => Ok(f),

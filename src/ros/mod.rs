@@ -1,7 +1,7 @@
 //! The ROS 2 adapter (ros2-client): the command line as rclcpp takes it ([`args`]), the loop's
 //! transport on DDS ([`dds_io`]) with its wait on deadline or input ([`input_wait`]), the
 //! parameter services ([`param_server`]) on servers whose replies wait to be deliverable
-//! ([`service`]), the opt-in real-time mode ([`rt`]), freed memory returned to the OS ([`heap_trim`]), the services that
+//! ([`service`]), the opt-in real-time mode ([`rt`]), the services that
 //! drive the loop ([`control_services`]: step, reset, pause, resume) and the managed node
 //! ([`managed`], lifecycle), and the node
 //! assembled ([`node`]). A thin layer: the
@@ -11,7 +11,6 @@ pub mod args;
 pub mod control_services;
 pub mod dds_io;
 pub mod graph;
-mod heap_trim;
 pub mod input_wait;
 pub mod loop_handle;
 pub mod managed;

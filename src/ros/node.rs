@@ -23,7 +23,7 @@ use ros2_client::log::LogLevel;
 use ros2_client::rosout::RosoutRaw;
 use super::dds_io::name;
 use super::graph::GraphWatcher;
-use super::heap_trim::HeapTrim;
+use crate::heap::HeapTrim;
 use ros2_client::{Context, ContextOptions, MessageTypeName, Node, NodeName, NodeOptions};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::channel;
