@@ -1,6 +1,6 @@
 //! Freed heap memory handed back to the OS (glibc's `malloc_trim`): once a period, and soon
 //! after a layer that has just freed much of it asks ([`request`]; the recorder does when a
-//! part of a recording ends).
+//! part of a recording ends). And large blocks kept out of the arenas ([`pin_mmap_threshold`]).
 //!
 //! glibc keeps the pages of freed chunks resident in its arenas: a long run's resident memory
 //! then creeps with fragmentation (each recording part's chunk index and buffers are freed when
@@ -11,6 +11,24 @@
 //! holder would keep the loop's allocations waiting).
 
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Blocks of at least this size are mapped on their own and unmapped when freed.
+pub const MMAP_THRESHOLD: usize = 256 << 10;
+
+/// Keep glibc's mmap threshold at [`MMAP_THRESHOLD`] for the life of the process (a process-wide
+/// setting: call it once, at start). By default glibc raises the threshold to the size of any
+/// mapped block that is freed (up to 32 MiB). Once the first recording part's 4 MiB chunk buffer
+/// was freed, the zstd workspaces that the mcap writer makes and frees for every chunk (twice a
+/// second) came from the recorder's arena instead, and their pages stayed resident: a step of
+/// +0.47 to +0.62 MiB at the first part's end in the soaks. Setting the threshold explicitly
+/// turns the adjustment off.
+pub fn pin_mmap_threshold() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes the allocator's tunable; a refusal (0) leaves it as it was.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD as libc::c_int);
+    }
+}
 use std::time::{Duration, Instant};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);

@@ -59,6 +59,7 @@ pub fn topic_names(a: &RosArgs) -> TopicNames {
 
 /// Run the node until SIGINT/SIGTERM or `stop_after_s`; returns what the loop measured.
 pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
+    crate::heap::pin_mmap_threshold();
     let settings = settings_from_args(args)?;
     let profile = crate::io::road_profile(&settings)?;
     let sim = plant_loop::initial_simulation(&settings, profile)?;

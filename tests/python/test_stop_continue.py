@@ -32,8 +32,10 @@ def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect)
     s = collect(State, "/half_car/state", depth=1000)
     d = collect(DiagnosticArray, "/diagnostics")
     assert s.wait(20, 10.0), "no state before the stop"
-    # Ctrl-Z then fg, and a plain kill -STOP / -CONT.
-    for stop in (signal.SIGTSTP, signal.SIGSTOP):
+    # Twice kill -STOP / -CONT. (Ctrl-Z's SIGTSTP stops the node the same way from a terminal;
+    # sent by a test, the kernel may discard it: a process group without a controlling
+    # shell ignores the terminal's stop signals.)
+    for stop in (signal.SIGSTOP, signal.SIGSTOP):
         os.kill(pid, stop)
         time.sleep(1.0)
         os.kill(pid, signal.SIGCONT)
