@@ -40,7 +40,7 @@ pub fn request() {
 }
 
 /// How often: rarely enough that its arena locks (well under a millisecond) are not seen in
-/// the loop's lateness, often enough that a finished part's memory goes back within a minute.
+/// the loop's lateness, often enough that memory freed anywhere goes back within a minute.
 pub const PERIOD: Duration = Duration::from_secs(60);
 
 /// Trims once per period, or when [`request`]ed, as [`HeapTrim::tick`] is called.

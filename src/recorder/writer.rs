@@ -404,8 +404,8 @@ fn next_part(
 ) -> Option<Part> {
     if let Some(p) = done {
         finish_part(p, topics, shared);
-        // Its chunk index (about 200 bytes a chunk) is free now: back to the OS before the next
-        // part's allocations land among the freed pages (measured: docs/ros_node.md, "Soak").
+        // Its chunk index (about 200 bytes a chunk) is free now: ask for it to go back to the
+        // OS before the next part's allocations land among the freed pages.
         crate::heap::request();
     }
     let file = match create_file(next) {

@@ -5,7 +5,8 @@
 //! Threads: the integration loop (owns the plant, publishes and takes messages: DDS writes are
 //! queued to RustDDS's own event thread, takes read its cache, neither waits on the network);
 //! the parameter thread (serves the six services, validates, publishes /parameter_events,
-//! builds new roads incl. file reads); the spinner (discovery); main (signals, log lines, returning freed memory).
+//! builds new roads incl. file reads); the spinner (discovery); main (signals, log lines,
+//! freed memory back to the OS).
 
 use super::args::RosArgs;
 use super::dds_io::{self, DdsIo};
