@@ -11,6 +11,7 @@
 //! holder would keep the loop's allocations waiting).
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// Blocks of at least this size are mapped on their own and unmapped when freed.
 pub const MMAP_THRESHOLD: usize = 256 << 10;
@@ -29,7 +30,6 @@ pub fn pin_mmap_threshold() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD as libc::c_int);
     }
 }
-use std::time::{Duration, Instant};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
 
@@ -55,7 +55,13 @@ impl HeapTrim {
 
     /// Trim if a period has passed since the last trim or a trim was requested; true if it did.
     pub fn tick(&mut self, now: Instant) -> bool {
-        if now < self.next && !REQUESTED.swap(false, Ordering::Relaxed) {
+        let requested = REQUESTED.swap(false, Ordering::Relaxed);
+        self.tick_with(now, requested)
+    }
+
+    /// [`HeapTrim::tick`] with the request given (the tests' way: the flag is process-wide).
+    fn tick_with(&mut self, now: Instant, requested: bool) -> bool {
+        if now < self.next && !requested {
             return false;
         }
         self.next = now + PERIOD;
@@ -81,16 +87,15 @@ mod tests {
     fn trims_once_per_period() {
         let t0 = Instant::now();
         let mut h = HeapTrim::new(t0);
-        assert!(!h.tick(t0));
-        assert!(!h.tick(t0 + PERIOD - Duration::from_millis(1)));
-        assert!(h.tick(t0 + PERIOD));
-        assert!(!h.tick(t0 + PERIOD + Duration::from_secs(1)));
-        assert!(h.tick(t0 + 2 * PERIOD + Duration::from_secs(1)));
+        assert!(!h.tick_with(t0, false));
+        assert!(!h.tick_with(t0 + PERIOD - Duration::from_millis(1), false));
+        assert!(h.tick_with(t0 + PERIOD, false));
+        assert!(!h.tick_with(t0 + PERIOD + Duration::from_secs(1), false));
+        assert!(h.tick_with(t0 + 2 * PERIOD + Duration::from_secs(1), false));
         // A request trims at the next tick, once, and starts the period afresh.
         let t1 = t0 + 2 * PERIOD + Duration::from_secs(2);
-        request();
-        assert!(h.tick(t1));
-        assert!(!h.tick(t1));
-        assert!(!h.tick(t1 + PERIOD - Duration::from_millis(1)));
+        assert!(h.tick_with(t1, true));
+        assert!(!h.tick_with(t1, false));
+        assert!(!h.tick_with(t1 + PERIOD - Duration::from_millis(1), false));
     }
 }
