@@ -2,10 +2,11 @@
 
 The node runs at 1 kHz in wall-clock mode, recording as shipped, with an rclpy subscriber on
 ~/state, ~/metrics and /diagnostics. Every SOAK_SAMPLE_S (default 60) seconds one row: the
-node's resident memory (VmRSS of /proc/PID/status), the lateness of its deadlines over the
+node's resident memory (VmRSS of /proc/PID/status, and its anonymous and file-backed parts), the lateness of its deadlines over the
 minute (the median and the worst of the per-second p50 / p99 that /diagnostics reports), the
 drift (simulated minus paced wall time, last value), overruns, and how many states and metrics
-the subscriber received. At the end: the growth of RSS from the first row, and the trend of each
+the subscriber received. At the end: the growth of RSS from the first row and between the
+medians of the first and the last SOAK_WINDOW_S (default 600) seconds, and the trend of each
 column as the slope of a least-squares line through the rows, per hour.
 
 Usage: python soak.py DURATION_S (default 3600)
@@ -24,11 +25,15 @@ ROOT = Path(__file__).resolve().parents[1]
 NODE = Path(os.environ.get("HALF_CAR_NODE_BIN", ROOT / "target" / "release" / "half_car_node"))
 
 
-def rss_kib(pid):
+def memory_kib(pid):
+    """VmRSS and its two parts that move: RssAnon (the heap, stacks) and RssFile (the binary's
+    and libraries' pages read in as their code first runs: shared, clean, not a leak)."""
+    fields = {}
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1])
-    raise RuntimeError("no VmRSS")
+        key, _, value = line.partition(":")
+        if key in ("VmRSS", "RssAnon", "RssFile"):
+            fields[key] = int(value.split()[0])
+    return fields["VmRSS"], fields["RssAnon"], fields["RssFile"]
 
 
 def median(xs):
@@ -100,7 +105,7 @@ def main():
     counts.update(state=0, metrics=0)
     rows = []
     print(f"soak: {duration:.0f} s at 1 kHz, a row every {sample_s:.0f} s (node pid {node.pid}, recording {rec})", flush=True)
-    head = f"{'t [min]':>8} {'RSS [MiB]':>10} {'p50 med [us]':>13} {'p99 med [us]':>13} {'p99 max [us]':>13} {'drift [ms]':>11} {'overruns':>9} {'states':>7} {'metrics':>8}"
+    head = f"{'t [min]':>8} {'RSS [MiB]':>10} {'anon':>6} {'file':>6} {'p50 med [us]':>13} {'p99 med [us]':>13} {'p99 max [us]':>13} {'drift [ms]':>11} {'overruns':>9} {'states':>7} {'metrics':>8}"
     print(head, flush=True)
     k = 0
     while True:
@@ -111,9 +116,12 @@ def main():
         spin_until(t_row)
         w = list(window)
         window.clear()
+        rss, anon, file = memory_kib(node.pid)
         row = {
             "t_s": time.monotonic() - t0,
-            "rss_mib": rss_kib(node.pid) / 1024.0,
+            "rss_mib": rss / 1024.0,
+            "anon_mib": anon / 1024.0,
+            "file_mib": file / 1024.0,
             "p50_med_us": 1e6 * median([x[0] for x in w]),
             "p99_med_us": 1e6 * median([x[1] for x in w]),
             "p99_max_us": 1e6 * max((x[1] for x in w), default=float("nan")),
@@ -124,7 +132,7 @@ def main():
         }
         counts.update(state=0, metrics=0)
         rows.append(row)
-        print(f"{row['t_s'] / 60:8.1f} {row['rss_mib']:10.2f} {row['p50_med_us']:13.1f} {row['p99_med_us']:13.1f} "
+        print(f"{row['t_s'] / 60:8.1f} {row['rss_mib']:10.2f} {row['anon_mib']:6.2f} {row['file_mib']:6.2f} {row['p50_med_us']:13.1f} {row['p99_med_us']:13.1f} "
               f"{row['p99_max_us']:13.1f} {row['drift_ms']:11.4f} {row['overruns']:9d} {row['states']:7d} {row['metrics']:8d}", flush=True)
     node.send_signal(signal.SIGTERM)
     rc = node.wait(timeout=60)
@@ -133,12 +141,22 @@ def main():
         if line.startswith("half_car_node summary: "):
             summary = json.loads(line.split(": ", 1)[1])
     ts = [r["t_s"] for r in rows]
-    trend = {key: slope_per_hour(ts, [r[key] for r in rows]) for key in ("rss_mib", "p50_med_us", "p99_med_us", "p99_max_us", "drift_ms")}
+    trend = {key: slope_per_hour(ts, [r[key] for r in rows]) for key in ("rss_mib", "anon_mib", "file_mib", "p50_med_us", "p99_med_us", "p99_max_us", "drift_ms")}
     growth = rows[-1]["rss_mib"] - rows[0]["rss_mib"] if rows else float("nan")
     peak = max((r["rss_mib"] for r in rows), default=float("nan")) - (rows[0]["rss_mib"] if rows else float("nan"))
+    # One row is noisy by a few hundred KiB: a trim (once a minute) hands back pages that the
+    # next chunks touch again within seconds, and a part's chunk index grows until the part
+    # ends. The medians of the first and the last WINDOW_S say what grew, not where a row fell.
+    window_s = min(float(os.environ.get("SOAK_WINDOW_S", "600")), duration / 2)
+    first = [r for r in rows if r["t_s"] <= window_s + 1e-6]
+    last = [r for r in rows if r["t_s"] >= rows[-1]["t_s"] - window_s + 1e-6] if rows else []
+    windowed = {key: median([r[key] for r in last]) - median([r[key] for r in first])
+                for key in ("rss_mib", "anon_mib", "file_mib")}
     print("== trend (least-squares slope over the rows, per hour)")
     print(f"RSS {trend['rss_mib'] * 1024:+.1f} KiB/h; growth first -> last row {growth * 1024:+.1f} KiB, "
           f"highest row above the first {peak * 1024:+.1f} KiB")
+    print(f"RSS growth, median of the last {window_s:.0f} s minus median of the first: {windowed['rss_mib'] * 1024:+.1f} KiB "
+          f"(anonymous {windowed['anon_mib'] * 1024:+.1f}, file-backed {windowed['file_mib'] * 1024:+.1f})")
     print(f"lateness p50 (median of the minute) {trend['p50_med_us']:+.2f} us/h, p99 (median) {trend['p99_med_us']:+.2f} us/h, "
           f"p99 (worst second of the minute) {trend['p99_max_us']:+.2f} us/h")
     print(f"drift {trend['drift_ms']:+.4f} ms/h (range {min(r['drift_ms'] for r in rows):+.4f} .. {max(r['drift_ms'] for r in rows):+.4f} ms)")
@@ -146,7 +164,8 @@ def main():
     if summary:
         print("node summary: " + json.dumps(summary))
     print("== JSON")
-    print(json.dumps({"rows": rows, "trend_per_hour": trend, "rss_growth_mib": growth, "exit_code": rc, "summary": summary}))
+    print(json.dumps({"rows": rows, "trend_per_hour": trend, "rss_growth_mib": growth,
+                      "windowed_growth_mib": windowed, "window_s": window_s, "exit_code": rc, "summary": summary}))
     if os.environ.get("SOAK_KEEP") != "1":
         rec.unlink(missing_ok=True)
     probe.destroy_node()
