@@ -2,7 +2,8 @@
 
 The node runs at 1 kHz in wall-clock mode, recording as shipped, with an rclpy subscriber on
 ~/state, ~/metrics and /diagnostics. Every SOAK_SAMPLE_S (default 60) seconds one row: the
-node's resident memory (VmRSS of /proc/PID/status, and its anonymous and file-backed parts), the lateness of its deadlines over the
+node's resident memory (VmRSS of /proc/PID/status, and its anonymous and file-backed parts; the
+mean of a reading a second), the lateness of its deadlines over the
 minute (the median and the worst of the per-second p50 / p99 that /diagnostics reports), the
 drift (simulated minus paced wall time, last value), overruns, and how many states and metrics
 the subscriber received. At the end: the growth of RSS from the first row and between the
@@ -89,11 +90,21 @@ def main():
     subscribe and probe.create_subscription(Metrics, "/half_car/metrics", lambda raw: counts.__setitem__("metrics", counts["metrics"] + 1), q, raw=True)
     probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, q)
 
+    # Memory is read every second and a row gives the mean of its readings: one reading is off
+    # by up to a few hundred KiB (the node's trim once a minute hands back pages that its next
+    # chunks touch again within seconds; a swing of about 10 s, probably the DDS writers'
+    # caches, cleaned every 6 s), and a row a minute would read the same phase of those cycles all hour.
+    memory = []  # (VmRSS, RssAnon, RssFile) KiB of the current row
+    next_read = [0.0]
+
     def spin_until(t_end):
         while time.monotonic() < t_end:
             rclpy.spin_once(probe, timeout_sec=0.05)
             if node.poll() is not None:
                 raise RuntimeError("the node exited:\n" + log.read_text()[-2000:])
+            if time.monotonic() >= next_read[0]:
+                memory.append(memory_kib(node.pid))
+                next_read[0] = time.monotonic() + 1.0
 
     # Wait for the first diagnostics (node up and matched), then start the clock.
     t_wait = time.monotonic() + 30.0
@@ -102,10 +113,11 @@ def main():
     assert window, "no /diagnostics from the node within 30 s"
     t0 = time.monotonic()
     window.clear()
+    memory.clear()
     counts.update(state=0, metrics=0)
     rows = []
     print(f"soak: {duration:.0f} s at 1 kHz, a row every {sample_s:.0f} s (node pid {node.pid}, recording {rec})", flush=True)
-    head = f"{'t [min]':>8} {'RSS [MiB]':>10} {'anon':>6} {'file':>6} {'p50 med [us]':>13} {'p99 med [us]':>13} {'p99 max [us]':>13} {'drift [ms]':>11} {'overruns':>9} {'states':>7} {'metrics':>8}"
+    head = f"{'t [min]':>8} {'RSS [MiB]':>10} {'max':>6} {'anon':>6} {'file':>6} {'p50 med [us]':>13} {'p99 med [us]':>13} {'p99 max [us]':>13} {'drift [ms]':>11} {'overruns':>9} {'states':>7} {'metrics':>8}"
     print(head, flush=True)
     k = 0
     while True:
@@ -116,12 +128,16 @@ def main():
         spin_until(t_row)
         w = list(window)
         window.clear()
-        rss, anon, file = memory_kib(node.pid)
+        memory or memory.append(memory_kib(node.pid))
+        rss, anon, file = (sum(m[i] for m in memory) / len(memory) for i in range(3))
+        rss_max = max(m[0] for m in memory)
+        memory.clear()
         row = {
             "t_s": time.monotonic() - t0,
             "rss_mib": rss / 1024.0,
             "anon_mib": anon / 1024.0,
             "file_mib": file / 1024.0,
+            "rss_max_mib": rss_max / 1024.0,
             "p50_med_us": 1e6 * median([x[0] for x in w]),
             "p99_med_us": 1e6 * median([x[1] for x in w]),
             "p99_max_us": 1e6 * max((x[1] for x in w), default=float("nan")),
@@ -132,7 +148,7 @@ def main():
         }
         counts.update(state=0, metrics=0)
         rows.append(row)
-        print(f"{row['t_s'] / 60:8.1f} {row['rss_mib']:10.2f} {row['anon_mib']:6.2f} {row['file_mib']:6.2f} {row['p50_med_us']:13.1f} {row['p99_med_us']:13.1f} "
+        print(f"{row['t_s'] / 60:8.1f} {row['rss_mib']:10.2f} {row['rss_max_mib']:6.2f} {row['anon_mib']:6.2f} {row['file_mib']:6.2f} {row['p50_med_us']:13.1f} {row['p99_med_us']:13.1f} "
               f"{row['p99_max_us']:13.1f} {row['drift_ms']:11.4f} {row['overruns']:9d} {row['states']:7d} {row['metrics']:8d}", flush=True)
     node.send_signal(signal.SIGTERM)
     rc = node.wait(timeout=60)
@@ -160,14 +176,17 @@ def main():
     print(f"lateness p50 (median of the minute) {trend['p50_med_us']:+.2f} us/h, p99 (median) {trend['p99_med_us']:+.2f} us/h, "
           f"p99 (worst second of the minute) {trend['p99_max_us']:+.2f} us/h")
     print(f"drift {trend['drift_ms']:+.4f} ms/h (range {min(r['drift_ms'] for r in rows):+.4f} .. {max(r['drift_ms'] for r in rows):+.4f} ms)")
-    print(f"node exit code {rc}; recording {rec.stat().st_size / 1e6:.1f} MB" if rec.exists() else f"node exit code {rc}")
+    # One file, or the parts of a split recording (node_0000.mcap, ...).
+    recorded = sorted(tmp.glob(rec.stem + "*.mcap"))
+    print(f"node exit code {rc}; recording {len(recorded)} file(s), {sum(f.stat().st_size for f in recorded) / 1e6:.1f} MB")
     if summary:
         print("node summary: " + json.dumps(summary))
     print("== JSON")
     print(json.dumps({"rows": rows, "trend_per_hour": trend, "rss_growth_mib": growth,
                       "windowed_growth_mib": windowed, "window_s": window_s, "exit_code": rc, "summary": summary}))
     if os.environ.get("SOAK_KEEP") != "1":
-        rec.unlink(missing_ok=True)
+        for f in recorded:
+            f.unlink()
     probe.destroy_node()
     rclpy.shutdown()
 
