@@ -38,10 +38,17 @@ impl Batch {
 }
 
 /// A batch takes messages until it holds this many bytes (then a new one is started): the
-/// writer's hand-over unit when it is busy, and the memory of a spare one.
+/// writer's hand-over unit when it is busy.
 const BATCH_BYTES: usize = 256 << 10;
-/// Spare batches kept for reuse (more are freed).
-const SPARES: usize = 16;
+/// Spare batches kept for reuse (more are freed). A paced loop's writer takes one batch a poll
+/// period and hands it back at the next: two are in use, a third covers the hand-over.
+const SPARES: usize = 4;
+/// A spare keeps at most this much room for bytes (and for 1024 headers): a paced loop at 1 kHz
+/// queues about 6 KB a poll period. A batch grown larger in a backlog is freed when written:
+/// kept, every backlog's batches stayed allocated in the arena of the thread that pushed them
+/// (the plant loop's), a high-water mark that only rose.
+const SPARE_BYTES: usize = 64 << 10;
+const SPARE_MSGS: usize = 1024;
 
 /// What a caller does when the queue holds its bound.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -147,11 +154,16 @@ impl Queue {
     /// The writer's side: hand back the batches it wrote (`taken`, emptied for reuse) and take
     /// every queued one into it, waiting up to `timeout` if there is none.
     pub(super) fn take(&self, taken: &mut Vec<Batch>, timeout: Duration) -> Took {
+        // Emptied (and oversized ones freed) before the lock: the callers wait for it.
+        taken.retain(|b| b.bytes.capacity() <= SPARE_BYTES && b.msgs.capacity() <= SPARE_MSGS);
+        taken.truncate(SPARES);
+        for b in taken.iter_mut() {
+            b.bytes.clear();
+            b.msgs.clear();
+        }
         let mut q = self.lock();
-        for mut b in taken.drain(..) {
+        for b in taken.drain(..) {
             if q.spare.len() < SPARES {
-                b.bytes.clear();
-                b.msgs.clear();
                 q.spare.push(b);
             }
         }
@@ -209,6 +221,32 @@ mod tests {
         }).collect();
         assert!(got == sent, "{} of {} messages, or not as sent", got.len(), sent.len());
         assert_eq!(q.push(0, 0, 0, b"x", Push::Always), Pushed::Gone, "closed");
+    }
+
+    #[test]
+    fn a_backlog_leaves_no_more_spare_room_than_a_paced_loop_uses() {
+        let q = Queue::new(1 << 20);
+        let msg = [7u8; 200];
+        let mut taken = Vec::new();
+        // A backlog of 4 MB: 16 full batches and more, taken at once and handed back.
+        for i in 0..20_000u64 {
+            q.push(0, i, i, &msg, Push::DropIfFull);
+        }
+        q.take(&mut taken, Duration::ZERO);
+        assert!(taken.len() >= 15, "{} batches", taken.len());
+        q.take(&mut taken, Duration::ZERO);
+        let inner = q.lock();
+        assert!(inner.spare.len() <= SPARES, "{} spares", inner.spare.len());
+        let room: usize = inner.spare.iter().map(|b| b.bytes.capacity() + b.msgs.capacity() * std::mem::size_of::<Msg>()).sum();
+        assert!(room <= SPARES * (SPARE_BYTES + SPARE_MSGS * std::mem::size_of::<Msg>()), "{room} bytes kept");
+        drop(inner);
+        // A paced loop's hand-over (a few KB a period) still reuses its batches.
+        for i in 0..30u64 {
+            q.push(0, i, i, &msg, Push::DropIfFull);
+        }
+        q.take(&mut taken, Duration::ZERO);
+        q.take(&mut taken, Duration::ZERO);
+        assert!(!q.lock().spare.is_empty(), "a small batch is kept for reuse");
     }
 
     #[test]
