@@ -43,8 +43,9 @@ const BATCH_BYTES: usize = 256 << 10;
 /// Spare batches kept for reuse (more are freed). A paced loop's writer takes one batch a poll
 /// period and hands it back at the next: two are in use, a third covers the hand-over.
 const SPARES: usize = 4;
-/// A spare keeps at most this much room for bytes (and for 1024 headers): a paced loop at 1 kHz
-/// queues about 6 KB a poll period. A batch grown larger in a backlog is freed when written:
+/// A spare keeps at most this much room for bytes (and for 1024 headers): the 1 kHz soak's
+/// recording takes about 105 messages a second (State and Metrics of 19 and 28 fields), a few
+/// messages a poll period of the writer. A batch grown larger in a backlog is freed when written:
 /// kept, every backlog's batches stayed allocated in the arena of the thread that pushed them
 /// (the plant loop's), a high-water mark that only rose.
 const SPARE_BYTES: usize = 64 << 10;
