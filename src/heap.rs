@@ -1,6 +1,7 @@
 //! Freed heap memory handed back to the OS (glibc's `malloc_trim`): once a period, and soon
 //! after a layer that has just freed much of it asks ([`request`]; the recorder does when a
-//! part of a recording ends). And large blocks kept out of the arenas ([`pin_mmap_threshold`]).
+//! part of a recording ends). Large blocks kept out of the arenas ([`pin_mmap_threshold`]), and
+//! glibc's per-thread caches turned off ([`reexec_without_thread_cache`]).
 //!
 //! glibc keeps the pages of freed chunks resident in its arenas: a long run's resident memory
 //! then creeps with fragmentation (each recording part's chunk index and buffers are freed when
@@ -29,6 +30,67 @@ pub fn pin_mmap_threshold() {
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD as libc::c_int);
     }
+}
+
+/// The glibc tunable that turns the per-thread caches (tcache) off.
+pub const NO_THREAD_CACHE: &str = "glibc.malloc.tcache_count=0";
+
+/// The `GLIBC_TUNABLES` value to run with: `current` with [`NO_THREAD_CACHE`] added, or `None`
+/// when `current` sets the tcache count itself (the user's choice stands; `...tcache_count=7`
+/// is glibc's default).
+pub fn tunables_without_thread_cache(current: Option<&str>) -> Option<String> {
+    let current = current.map(str::trim).filter(|c| !c.is_empty());
+    match current {
+        Some(c) if c.split(':').any(|t| t.trim().starts_with("glibc.malloc.tcache_count=")) => None,
+        Some(c) => Some(format!("{c}:{NO_THREAD_CACHE}")),
+        None => Some(NO_THREAD_CACHE.to_string()),
+    }
+}
+
+/// Run the process with glibc's per-thread caches off. glibc reads its tunables only when a
+/// program starts, so this re-executes the program once (`/proc/self/exe`: the same PID,
+/// arguments and environment, plus [`NO_THREAD_CACHE`] in `GLIBC_TUNABLES`). Call it first in
+/// `main`, before any thread exists. It returns only when nothing is to be done (the tunable is
+/// set, or `GLIBC_TUNABLES` is not text) or the exec failed (the error; the process goes on
+/// with the caches).
+///
+/// Why, measured: in 13 min soaks (1 kHz, recording in 600 s parts, a subscriber) the node
+/// grew +383 KiB from minute 1 with the caches off and +0.88 MiB with them (docs/ros_node.md,
+/// "Soak"). The likely reason, not traced: a thread's cache keeps up to 7 freed chunks of each
+/// small size and hands them out again last-in first-out, whichever arena they came from, so
+/// what a recording part keeps for its whole length (its chunk index, about 300 bytes a chunk,
+/// two chunks a second) lands among the holes of short-lived buffers and keeps their pages
+/// resident.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+pub fn reexec_without_thread_cache() -> Option<std::io::Error> {
+    use std::os::unix::process::CommandExt;
+    // Never twice: the loader parses GLIBC_TUNABLES in place (it writes a NUL at each ':' of
+    // the original string), so a glibc that handed the program that string would hide the
+    // tunable this added, and the program would re-execute for ever.
+    if std::env::var_os(REEXECUTED).is_some() {
+        std::env::remove_var(REEXECUTED);
+        return None;
+    }
+    let current = std::env::var_os("GLIBC_TUNABLES");
+    let current = match &current {
+        Some(c) => Some(c.to_str()?),
+        None => None,
+    };
+    let tunables = tunables_without_thread_cache(current)?;
+    let mut args = std::env::args_os();
+    let argv0 = args.next()?;
+    let mut again = std::process::Command::new("/proc/self/exe");
+    again.arg0(argv0).args(args).env("GLIBC_TUNABLES", tunables).env(REEXECUTED, "1");
+    Some(again.exec())
+}
+
+/// Set for the re-executed program only (it removes it at once).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const REEXECUTED: &str = "HALF_CAR_REEXECUTED";
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+pub fn reexec_without_thread_cache() -> Option<std::io::Error> {
+    None
 }
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
@@ -82,6 +144,23 @@ fn trim() {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_thread_cache_tunable_is_added_unless_the_user_set_it() {
+        assert_eq!(tunables_without_thread_cache(None).as_deref(), Some(NO_THREAD_CACHE));
+        assert_eq!(tunables_without_thread_cache(Some(" ")).as_deref(), Some(NO_THREAD_CACHE));
+        assert_eq!(
+            tunables_without_thread_cache(Some("glibc.malloc.arena_max=2")).as_deref(),
+            Some("glibc.malloc.arena_max=2:glibc.malloc.tcache_count=0")
+        );
+        assert_eq!(tunables_without_thread_cache(Some("glibc.malloc.tcache_count=7")), None);
+        assert_eq!(tunables_without_thread_cache(Some("glibc.malloc.arena_max=2:glibc.malloc.tcache_count=0")), None);
+        // Another tcache tunable is not the count: the count is still added.
+        assert_eq!(
+            tunables_without_thread_cache(Some("glibc.malloc.tcache_max=64")).as_deref(),
+            Some("glibc.malloc.tcache_max=64:glibc.malloc.tcache_count=0")
+        );
+    }
 
     #[test]
     fn trims_once_per_period() {

@@ -4,6 +4,9 @@
 use half_car::ros::{args, node};
 
 fn main() {
+    if let Some(e) = half_car::heap::reexec_without_thread_cache() {
+        eprintln!("half_car_node: warning: cannot restart with {} ({e}): running with glibc's thread caches", half_car::heap::NO_THREAD_CACHE);
+    }
     let argv: Vec<String> = std::env::args().skip(1).collect();
     if argv.iter().take_while(|a| *a != "--ros-args").any(|a| a == "-h" || a == "--help") {
         println!("{}", HELP);

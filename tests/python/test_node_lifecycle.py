@@ -1,5 +1,7 @@
-"""Shutdown: SIGTERM/SIGINT stop the loop, the node leaves the graph at once, exit code 0."""
+"""Start and shutdown: the node restarts itself once with glibc's thread caches off; SIGTERM/SIGINT
+stop the loop, the node leaves the graph at once, exit code 0."""
 
+import os
 import signal
 import time
 
@@ -37,3 +39,34 @@ def test_bad_command_line_is_refused_with_reason(ros, start_node, tmp_path):
     ]:
         r = subprocess.run([str(NODE_BIN), "--ros-args", *args], capture_output=True, text=True, timeout=20)
         assert r.returncode == 2 and needle in r.stderr, (args, r.returncode, r.stderr)
+
+
+def _tunables(pid):
+    """GLIBC_TUNABLES as the node was started with it. glibc's loader parses the value in place,
+    writing a NUL at each ':', so the tunables after the first read as entries of their own."""
+    env = open(f"/proc/{pid}/environ", "rb").read().decode().split("\0")
+    for i, kv in enumerate(env):
+        if kv.startswith("GLIBC_TUNABLES="):
+            parts = [kv.split("=", 1)[1]]
+            for e in env[i + 1:]:
+                if not e.startswith("glibc."):
+                    break
+                parts.append(e)
+            return ":".join(parts)
+    return None
+
+
+def test_node_runs_with_glibc_thread_caches_off_unless_told_otherwise(ros, start_node):
+    # The same PID, re-executed with the tunable (src/heap.rs: why, and what it measured).
+    plain = {k: v for k, v in os.environ.items() if k != "GLIBC_TUNABLES"}
+    n = start_node(env=plain)
+    assert _tunables(n.proc.pid) == "glibc.malloc.tcache_count=0", n.log()
+    assert n.terminate() == 0, n.log()
+    # Other tunables are kept; a tcache count of the user's own is left as it is.
+    # (Each under its own name: the graph may still list the one before for a moment.)
+    n = start_node("-r", "__node:=half_car_b", fqn="/half_car_b", env=dict(plain, GLIBC_TUNABLES="glibc.malloc.arena_max=4"))
+    assert _tunables(n.proc.pid) == "glibc.malloc.arena_max=4:glibc.malloc.tcache_count=0", n.log()
+    assert n.terminate() == 0, n.log()
+    n = start_node("-r", "__node:=half_car_c", fqn="/half_car_c", env=dict(plain, GLIBC_TUNABLES="glibc.malloc.tcache_count=7"))
+    assert _tunables(n.proc.pid) == "glibc.malloc.tcache_count=7", n.log()
+    assert n.terminate() == 0, n.log()
