@@ -58,14 +58,14 @@ pub fn tunables_without_thread_cache(current: Option<&str>) -> Option<String> {
 /// grew +383 KiB from minute 1 with the caches off and +0.88 MiB with them (docs/ros_node.md,
 /// "Soak"). The likely reason, not traced: a thread's cache keeps up to 7 freed chunks of each
 /// small size and hands them out again last-in first-out, whichever arena they came from, so
-/// what a recording part keeps for its whole length (its chunk index, about 300 bytes a chunk,
-/// two chunks a second) lands among the holes of short-lived buffers and keeps their pages
-/// resident.
+/// small allocations that live long (a recording part's chunk index, about 300 bytes a chunk,
+/// two chunks a second; DDS bookkeeping) land among the holes of short-lived ones and keep
+/// their pages resident.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 pub fn reexec_without_thread_cache() -> Option<std::io::Error> {
     use std::os::unix::process::CommandExt;
-    // Never twice: the loader parses GLIBC_TUNABLES in place (it writes a NUL at each ':' of
-    // the original string), so a glibc that handed the program that string would hide the
+    // Never twice: the loader parses GLIBC_TUNABLES in place (Debian's glibc 2.36 writes a NUL
+    // at each ':' of the original string), so a glibc that handed the program that string would hide the
     // tunable this added, and the program would re-execute for ever.
     if std::env::var_os(REEXECUTED).is_some() {
         std::env::remove_var(REEXECUTED);
