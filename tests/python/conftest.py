@@ -38,8 +38,21 @@ def ros():
     rclpy.shutdown()
 
 
+# How long a wait may see no progress before it fails. Waits end on what the test waits for, never
+# on a fixed window: a busy machine makes a test slower, not red (tests/run.sh --load N). A wait
+# fails only when the thing it watches has stopped moving for this long.
+STALL_S = float(os.environ.get("HALF_CAR_TEST_STALL_S", "60"))
+# The last resort of a wait whose progress never stops but whose condition never comes: a test
+# bounds that in its own terms (so many messages, so much simulated time); this only makes sure
+# no test hangs for good.
+MAX_WAIT_S = float(os.environ.get("HALF_CAR_TEST_MAX_WAIT_S", "600"))
+
+
 def spin_for(node, seconds, until=None):
-    """Spin `node` for `seconds` of wall time, or until `until()` is true; returns until()'s last value."""
+    """Spin `node` for `seconds` of wall time, or until `until()` is true; returns until()'s last value.
+
+    For a fixed pause (let what is in flight arrive; a time in which nothing may happen). To wait
+    for something, use spin_until: a window of wall time is no bound on a loaded machine."""
     import rclpy
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -49,8 +62,62 @@ def spin_for(node, seconds, until=None):
     return until() if until is not None else None
 
 
+def spin_until(node, until, progress=None, give_up=None, stall_s=None):
+    """Spin `node` until `until()` is true; returns until()'s last value. Gives up when
+    `give_up()` is true (the bound in the product's own terms: so many messages, so much
+    simulated time, after which the answer is wrong, not late), or once `progress()` (what moves
+    while the wait is on its way: a count of messages, a simulated time) has not changed for
+    `stall_s` seconds (STALL_S); without `progress`, after `stall_s` in all."""
+    import rclpy
+    return _wait(lambda: rclpy.spin_once(node, timeout_sec=0.01), until, progress, give_up, stall_s)
+
+
+def wait_until(until, progress=None, give_up=None, stall_s=None):
+    """spin_until without a ROS node to spin (files, processes): polls every 50 ms."""
+    return _wait(lambda: time.sleep(0.05), until, progress, give_up, stall_s)
+
+
+def _wait(poll, until, progress, give_up, stall_s):
+    stall_s = STALL_S if stall_s is None else stall_s
+    last = progress() if progress is not None else None
+    began = moved = time.monotonic()
+    while not until():
+        if give_up is not None and give_up():
+            break
+        poll()
+        if progress is not None:
+            now = progress()
+            if now != last:
+                last, moved = now, time.monotonic()
+        if time.monotonic() - moved > stall_s or time.monotonic() - began > MAX_WAIT_S:
+            break
+    return until()
+
+
 def node_names(probe):
     return {(ns.rstrip("/") + "/" + n) if ns != "/" else "/" + n for n, ns in probe.get_node_names_and_namespaces()}
+
+
+def folder_bytes(folder):
+    """Bytes of all files below `folder`: what a working node writes (log, recordings) grows it."""
+    total = 0
+    for f in Path(folder).rglob("*"):
+        try:
+            total += f.stat().st_size
+        except OSError:
+            pass
+    return total
+
+
+def wait_exit(proc, progress, stall_s=None):
+    """`proc`'s exit code once it ends; fails (killing it) only when `progress()` has not changed
+    for `stall_s` seconds (STALL_S by default): a run that is slow is waited for, one that hangs is not."""
+    if not wait_until(lambda: proc.poll() is not None, progress, stall_s=stall_s):
+        proc.kill()
+        proc.wait()
+        raise AssertionError(f"pid {proc.pid} made no progress for {STALL_S if stall_s is None else stall_s:.0f} s "
+                             "(or ran past MAX_WAIT_S) and was killed")
+    return proc.returncode
 
 
 class NodeProcess:
@@ -62,15 +129,19 @@ class NodeProcess:
     def log(self):
         return Path(self.log_path).read_text(errors="replace")
 
-    def terminate(self, timeout=10.0):
+    def wait(self, stall_s=None):
+        """The exit code once the node ends by itself (stop_after_s, a failed start); fails only when
+        neither its log nor the files of its test folder (its recordings) grew for `stall_s` s."""
+        try:
+            return wait_exit(self.proc, lambda: folder_bytes(Path(self.log_path).parent), stall_s)
+        except AssertionError as e:
+            raise AssertionError(f"{e}:\n{self.log()[-3000:]}") from None
+
+    def terminate(self):
+        """SIGTERM, then the exit code once the node has finished (its recording closed)."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
-        try:
-            return self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-            raise
+        return self.wait()
 
 
 @pytest.fixture
@@ -91,7 +162,7 @@ def start_node(ros, tmp_path):
         n = NodeProcess(proc, fqn, log_path)
         started.append(n)
         if wait:
-            ok = spin_for(ros, 15.0, lambda: fqn in node_names(ros) or proc.poll() is not None)
+            ok = spin_until(ros, lambda: fqn in node_names(ros) or proc.poll() is not None)
             assert proc.poll() is None, f"node exited early:\n{n.log()}"
             assert ok, f"{fqn} did not appear on the graph:\n{n.log()}"
         return n
@@ -112,16 +183,25 @@ class Collector:
 
     def __init__(self, node, msg_type, topic, depth=100):
         self.msgs = []
-        self.times = []
+        self.times = []        # time.monotonic() at receipt
+        self.unix_times = []   # time.time() at receipt (the clock of wall-clock stamps)
+        self.sent_ns = []      # the DDS source timestamp: when the writer wrote it (system clock), ns
         self.sub = node.create_subscription(msg_type, topic, self._cb, reliable(depth))
         self.node = node
 
-    def _cb(self, m):
+    def _cb(self, m, info):
         self.msgs.append(m)
         self.times.append(time.monotonic())
+        self.unix_times.append(time.time())
+        self.sent_ns.append(info["source_timestamp"])
 
-    def wait(self, n=1, timeout=10.0):
-        return spin_for(self.node, timeout, lambda: len(self.msgs) >= n)
+    def clear(self):
+        for x in (self.msgs, self.times, self.unix_times, self.sent_ns):
+            x.clear()
+
+    def wait(self, n=1, stall_s=None):
+        """True once `n` messages are here; False when none came for `stall_s` s (STALL_S)."""
+        return spin_until(self.node, lambda: len(self.msgs) >= n, lambda: len(self.msgs), stall_s=stall_s)
 
     def close(self):
         self.node.destroy_subscription(self.sub)
@@ -145,9 +225,10 @@ def stamp_s(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def call(probe, srv_type, name, request, timeout=30.0):
+def call(probe, srv_type, name, request, timeout=None):
     """Call a service synchronously from the probe node."""
     import rclpy
+    timeout = STALL_S if timeout is None else timeout
     client = probe.create_client(srv_type, name)
     try:
         assert client.wait_for_service(timeout_sec=timeout), f"service {name} not available"
@@ -172,16 +253,17 @@ def header(probe, shift_s=0.0, frame_id="road"):
     return h
 
 
-def matched(probe, pub, timeout=10.0):
-    assert spin_for(probe, timeout, lambda: pub.get_subscription_count() > 0), "the node did not subscribe"
+def matched(probe, pub):
+    assert spin_until(probe, lambda: pub.get_subscription_count() > 0), "the node did not subscribe"
 
 
-def publish_for(probe, pub, seconds, make, rate_hz=50.0):
-    """Publish make() on `pub` at `rate_hz` for `seconds` of wall time, spinning the probe."""
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
+def publish_until(probe, pub, make, until, progress, give_up=None, rate_hz=50.0, stall_s=None):
+    """Publish make() on `pub` at about `rate_hz` (of wall time), spinning the probe, until
+    `until()`; gives up as spin_until does. Returns until()'s last value."""
+    def poll():
         pub.publish(make())
         spin_for(probe, 1.0 / rate_hz)
+    return _wait(poll, until, progress, give_up, stall_s)
 
 
 def loop_status(diagnostics):
@@ -193,10 +275,12 @@ def loop_status(diagnostics):
     return {}
 
 
-def counted(probe, diagnostics, key, at_least, timeout=5.0):
-    """Wait until /diagnostics counts `at_least` of `key`; the last value seen."""
-    spin_for(probe, timeout, lambda: int(loop_status(diagnostics).get(key, "0")) >= at_least)
-    return int(loop_status(diagnostics).get(key, "0"))
+def counted(probe, diagnostics, key, at_least):
+    """Wait until /diagnostics counts `at_least` of `key` (or the count stands still for STALL_S);
+    the last value seen."""
+    value = lambda: int(loop_status(diagnostics).get(key, "0"))
+    spin_until(probe, lambda: value() >= at_least, value)
+    return value()
 
 
 class RoadTopicPlant:
@@ -215,11 +299,32 @@ class RoadTopicPlant:
     def publish(self, front, rear=None, shift_s=0.0):
         self.pub.publish(self.sample(front, rear, shift_s))
 
-    def publish_for(self, seconds, front, rear=None, rate_hz=50.0):
-        publish_for(self.probe, self.pub, seconds, lambda: self.sample(front, rear), rate_hz)
+    def hold(self, front, rear=None, states=1):
+        """Publish (front, rear) at 50 Hz until `states` States in a row show it applied."""
+        def applied():
+            got = self.states.msgs[-states:]
+            return len(got) == states and all(m.front_road_z == front and (rear is None or m.rear_road_z == rear)
+                                              for m in got)
+        n0 = len(self.states.msgs)
+        assert publish_until(self.probe, self.pub, lambda: self.sample(front, rear), applied, lambda: len(self.states.msgs),
+                             lambda: len(self.states.msgs) > n0 + states + 1000), f"the road {front} did not apply within 1000 States"
 
-    def counted(self, key, at_least, timeout=5.0):
-        return counted(self.probe, self.diagnostics, key, at_least, timeout)
+    def shows(self, front, within=1000):
+        """Spin until the newest State rides on `front`; False if `within` more States came first."""
+        s, n0 = self.states.msgs, len(self.states.msgs)
+        return spin_until(self.probe, lambda: s and s[-1].front_road_z == front, lambda: len(s),
+                          lambda: len(s) > n0 + within)
+
+    def advance(self, sim_s):
+        """The States received while the plant advanced `sim_s` of simulated time (stamps)."""
+        s, n0 = self.states.msgs, len(self.states.msgs)
+        span = lambda: stamp_s(s[-1].header.stamp) - stamp_s(s[n0].header.stamp) if len(s) > n0 else 0.0
+        assert spin_until(self.probe, lambda: span() >= sim_s, lambda: len(s)), \
+            f"the States stopped after {span():.3f} of {sim_s} simulated s"
+        return s[n0:]
+
+    def counted(self, key, at_least):
+        return counted(self.probe, self.diagnostics, key, at_least)
 
     def status(self):
         return loop_status(self.diagnostics)

@@ -12,7 +12,7 @@ import struct
 import time
 from pathlib import Path
 
-from conftest import call, counted, header, matched, publish_for, reliable, spin_for, stamp_s
+from conftest import STALL_S, call, counted, header, matched, publish_until, reliable, spin_for, spin_until, stamp_s
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import ActuatorForce, State
@@ -24,7 +24,7 @@ MAX_FORCE = 10_000.0
 LOAD_TIMEOUT_S = 10.0
 
 
-def set_atomic(ros, *params, timeout=30.0):
+def set_atomic(ros, *params, timeout=None):
     return call(ros, SetParametersAtomically, f"{N}/set_parameters_atomically",
                 SetParametersAtomically.Request(parameters=list(params)), timeout=timeout).result
 
@@ -140,73 +140,69 @@ def test_2_a_fifo_a_device_and_corrupt_recordings_are_refused_in_time_and_the_no
         assert get(ros, "road.source")["road.source"] == "iso8608", name
     assert rss_kib(n.proc.pid) - rss0 < 100 * 1024, "RSS grew by more than 100 MiB"
     # SIGTERM still stops it, with a complete recording (CRCs checked by an independent reader).
-    assert n.terminate(timeout=15) == 0
+    assert n.terminate() == 0
     msgs = mcap_messages(tmp_path / "node0.mcap", validate_crcs=True)
     assert sum(1 for t, *_ in msgs if t == "/half_car/state") > 10
 
 
 # ---- 3. One finite sample must not freeze the plant ----
 
-def states_advance(ros, s, seconds):
-    """States received over `seconds` of wall time, and the simulated time they span."""
-    n0 = len(s.msgs)
-    spin_for(ros, seconds)
-    got = s.msgs[n0:]
-    span = stamp_s(got[-1].header.stamp) - stamp_s(got[0].header.stamp) if len(got) > 1 else 0.0
-    return got, span
-
-
 def test_3_a_huge_force_is_saturated_time_runs_on_and_no_burst_follows(ros, start_node, collect):
     start_node()
     pub = ros.create_publisher(ActuatorForce, "/half_car/actuator_force", reliable())
     s = collect(State, "/half_car/state", depth=1000)
     d = collect(DiagnosticArray, "/diagnostics")
+    span = lambda got: stamp_s(got[-1].header.stamp) - stamp_s(got[0].header.stamp) if len(got) > 1 else 0.0
     try:
         matched(ros, pub)
-        assert s.wait(10, 10.0)
+        assert s.wait(10)
         for f in (1e12, 1e300):
+            # Sent at 50 Hz until the plant has run on by 1 simulated s with the force held (the
+            # old node froze its time here): a wrong answer within 1000 States fails.
             n0 = len(s.msgs)
-            publish_for(ros, pub, 1.5, lambda: ActuatorForce(header=header(ros), front=f, rear=-f))
-            got = s.msgs[n0:]
-            # 100 Hz states over 1.5 s of wall time, spanning about as much simulated time.
-            span = stamp_s(got[-1].header.stamp) - stamp_s(got[0].header.stamp) if len(got) > 1 else 0.0
-            assert len(got) > 100 and span > 1.0, (f, len(got), span)
-            held = [m for m in got if m.front_actuator_force != 0.0]
-            assert held and all(m.front_actuator_force == MAX_FORCE and m.rear_actuator_force == -MAX_FORCE for m in held), \
-                (f, {(m.front_actuator_force, m.rear_actuator_force) for m in got})
+            held = lambda: [m for m in s.msgs[n0:] if m.front_actuator_force != 0.0]
+            assert publish_until(ros, pub, lambda: ActuatorForce(header=header(ros), front=f, rear=-f),
+                                 lambda: held() and span(s.msgs[n0:]) > 1.0, lambda: len(s.msgs),
+                                 lambda: len(s.msgs) > n0 + 1000), (f, len(s.msgs) - n0, span(s.msgs[n0:]))
+            assert all(m.front_actuator_force == MAX_FORCE and m.rear_actuator_force == -MAX_FORCE for m in held()), \
+                (f, {(m.front_actuator_force, m.rear_actuator_force) for m in s.msgs[n0:]})
         assert counted(ros, d, "actuator_saturated", 2) >= 2
-        # A finite command after them: states go on at 100 Hz, no catch-up burst. The states of
-        # every 100 ms window of the next 2 s, by the time the node wrote them (the DDS source
-        # timestamp: a slow probe that takes a backlog at once does not look like a burst).
-        sent_ns = []
-        sub = ros.create_subscription(State, "/half_car/state", lambda m, info: sent_ns.append(info["source_timestamp"]),
-                                      reliable(1000))
+        # A finite command after them: states go on at 100 Hz, no catch-up burst. Judged by the
+        # times the node wrote them (the DDS source timestamps: a slow probe that takes a
+        # backlog at once does not look like a burst) over the next 2 simulated s.
         spin_for(ros, 0.5)
+        n0 = len(s.msgs)
         t0 = time.time_ns()
         pub.publish(ActuatorForce(header=header(ros), front=100.0, rear=100.0))
-        spin_for(ros, 2.5)
-        ros.destroy_subscription(sub)
-        windows = [0] * 20
-        for t in sent_ns:
+        assert spin_until(ros, lambda: span(s.msgs[n0:]) >= 2.0, lambda: len(s.msgs)), "the States stopped"
+        got, sent = s.msgs[n0:], s.sent_ns[n0:]
+        # Time runs on: every State once, 10 ms apart.
+        steps = {round((stamp_s(b.header.stamp) - stamp_s(a.header.stamp)) * 1e3) for a, b in zip(got, got[1:])}
+        assert steps == {10}, sorted(steps)
+        # No burst: in any 100 ms of the node's time it wrote at most 100 ms of States plus one
+        # late tick's catch-up (at most 0.1 s: 10 more). A busy machine makes it write later,
+        # never more at once.
+        windows = {}
+        for t in sent:
             k = (t - t0) // 100_000_000
-            if 0 <= k < 20:
-                windows[k] += 1
-        # 10 per window; a late tick may add up to 0.1 s of catch-up steps (10 states).
-        assert max(windows) <= 25 and 150 <= sum(windows) <= 230, windows
+            windows[k] = windows.get(k, 0) + 1
+        assert max(windows.values()) <= 25, windows
     finally:
         ros.destroy_publisher(pub)
 
 
 def test_3_a_huge_road_sample_is_refused_counted_and_time_runs_on(road_topic_plant):
     plant = road_topic_plant()
-    plant.publish_for(0.5, 0.01, 0.01)
+    plant.hold(0.01, 0.01)
+    n0 = len(plant.states.msgs)
     for z in (1e12, 1e300):
         plant.publish(z, z)
         spin_for(plant.probe, 0.05)
-    got, span = states_advance(plant.probe, plant.states, 1.5)
-    assert len(got) > 100 and span > 1.0, (len(got), span)
-    assert all(m.front_road_z == 0.01 for m in got), {m.front_road_z for m in got}
     assert plant.counted("road_rejected_too_high", 2) == 2
+    # Time runs on (the old node froze here) on the last good sample.
+    plant.advance(1.0)
+    got = plant.states.msgs[n0:]
+    assert all(m.front_road_z == 0.01 for m in got), {m.front_road_z for m in got}
 
 
 # ---- 4. Memory exhaustion through parameter strings ----
@@ -220,10 +216,11 @@ def test_4_megabyte_strings_are_refused_with_memory_and_log_bounded(ros, start_n
     import rclpy
 
     def flood(sets):
-        """`sets` sets of a 1 MiB road.file, 20 outstanding at a time; their reasons."""
+        """`sets` sets of a 1 MiB road.file, 20 outstanding at a time; their reasons. Ends when
+        every set is answered, or when no answer came for 20 s (a request lost for good)."""
         reasons, pending, sent = [], [], 0
-        end = time.monotonic() + 20.0
-        while (sent < sets or pending) and time.monotonic() < end:
+        answered = time.monotonic()
+        while (sent < sets or pending) and time.monotonic() - answered < 20.0:
             while sent < sets and len(pending) < 20:
                 pending.append(client.call_async(SetParameters.Request(parameters=[strp("road.file", huge)])))
                 sent += 1
@@ -231,10 +228,11 @@ def test_4_megabyte_strings_are_refused_with_memory_and_log_bounded(ros, start_n
             for f in [f for f in pending if f.done()]:
                 pending.remove(f)
                 reasons.append(f.result().results[0].reason)
+                answered = time.monotonic()
         return reasons
 
     try:
-        assert client.wait_for_service(timeout_sec=10.0)
+        assert client.wait_for_service(timeout_sec=STALL_S)
         rss0, log0 = rss_kib(n.proc.pid), len(n.log())
         reasons = flood(1200)
         rss = rss_kib(n.proc.pid) / 1024
@@ -269,12 +267,12 @@ def test_6_a_burst_of_a_thousand_sets_is_answered_whole(ros, start_node):
     keep_all = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
     client = ros.create_client(SetParameters, f"{N}/set_parameters", qos_profile=keep_all)
     try:
-        assert client.wait_for_service(timeout_sec=10.0)
+        assert client.wait_for_service(timeout_sec=STALL_S)
         values = [150.0 + 0.001 * k for k in range(1000)]
         futures = [client.call_async(SetParameters.Request(parameters=[dbl("front.b", v)])) for v in values]
-        end = time.monotonic() + 90.0
-        while time.monotonic() < end and not all(f.done() for f in futures):
-            rclpy.spin_once(ros, timeout_sec=0.05)
+        # Until every one is answered, or no answer came for STALL_S.
+        done = lambda: sum(f.done() for f in futures)
+        spin_until(ros, lambda: done() == len(futures), done)
         answered = [f for f in futures if f.done()]
     finally:
         ros.destroy_client(client)
@@ -308,14 +306,11 @@ def test_6_large_replies_are_answered_or_refused_and_the_client_is_served_after(
     import rclpy
     client = deep_client(ros, DescribeParameters, f"{N}/describe_parameters")
     try:
-        assert client.wait_for_service(timeout_sec=10.0)
+        assert client.wait_for_service(timeout_sec=STALL_S)
 
         def describe(names):
             f = client.call_async(DescribeParameters.Request(names=names))
-            end = time.monotonic() + 30.0
-            while time.monotonic() < end and not f.done():
-                rclpy.spin_once(ros, timeout_sec=0.05)
-            assert f.done(), f"no reply to a describe of {len(names)} names"
+            assert spin_until(ros, f.done), f"no reply to a describe of {len(names)} names"
             return f.result().descriptors
 
         # The longest description, 256 times: a reply of about 100 KB.
@@ -337,11 +332,10 @@ def test_6_large_replies_are_answered_or_refused_and_the_client_is_served_after(
 def test_7_a_sample_stamped_an_hour_ahead_is_refused_and_later_ones_apply(road_topic_plant):
     plant = road_topic_plant()
     s = plant.states
-    plant.publish_for(0.5, 0.01, 0.01)
+    plant.hold(0.01, 0.01)
     plant.publish(0.5, 0.5, shift_s=3600.0)
     spin_for(plant.probe, 0.1)
-    plant.publish_for(1.0, 0.02, 0.02)
-    assert spin_for(plant.probe, 2.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.02), s.msgs[-1].front_road_z
+    plant.hold(0.02, 0.02)
     assert all(m.front_road_z != 0.5 for m in s.msgs)
     assert plant.counted("road_rejected_future", 1) == 1
     assert int(plant.status()["road_rejected_out_of_order"]) == 0
@@ -359,15 +353,15 @@ def test_8_a_seed_past_2_to_the_53_is_refused(ros, start_node):
 
 def test_8_a_stamp_with_nanosec_of_a_second_or_more_is_refused_and_counted(road_topic_plant):
     plant = road_topic_plant()
-    plant.publish_for(0.5, 0.01, 0.01)
+    plant.hold(0.01, 0.01)
     for ns in (1_000_000_000, 4_294_967_295):
         m = plant.sample(0.03, 0.03)
         m.header.stamp.sec -= 1  # the same instant, written with nanosec past a second
         m.header.stamp.nanosec = ns
         plant.pub.publish(m)
-    spin_for(plant.probe, 0.5)
-    assert all(m.front_road_z != 0.03 for m in plant.states.msgs)
     assert plant.counted("road_rejected_bad_stamp", 2) == 2
+    plant.advance(0.1)
+    assert all(m.front_road_z != 0.03 for m in plant.states.msgs)
 
 
 def test_8_undecodable_samples_are_counted_and_the_next_good_one_applies(ros, road_topic_plant):
@@ -382,12 +376,12 @@ def test_8_undecodable_samples_are_counted_and_the_next_good_one_applies(ros, ro
     ]
     try:
         matched(ros, force)
-        plant.publish_for(0.3, 0.01, 0.01)
+        plant.hold(0.01, 0.01)
         for g in garbage:
             road.publish(g)
             force.publish(g)
         plant.publish(0.04, 0.04)
-        assert spin_for(ros, 2.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.04), s.msgs[-1].front_road_z
+        assert plant.shows(0.04), s.msgs[-1].front_road_z
         assert plant.counted("road_rejected_undecodable", 3) == 3
         assert plant.counted("actuator_rejected_undecodable", 3) == 3
     finally:

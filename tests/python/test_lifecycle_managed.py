@@ -5,7 +5,7 @@
 
 import time
 
-from conftest import call, spin_for
+from conftest import call, spin_for, stamp_s
 from _recording import mcap_messages
 
 
@@ -27,12 +27,14 @@ def _available(ros):
     return [d.transition.label for d in r.available_transitions]
 
 
-def _quiet(ros, collectors, seconds=1.0):
-    """No message on any of `collectors` for `seconds` (after what was in flight arrived)."""
-    spin_for(ros, 0.3)
-    before = [len(c.msgs) for c in collectors]
+def _quiet(ros, collectors, seconds=1.3):
+    """Nothing on any of `collectors` stamped after now, over `seconds` of spinning. Judged by
+    the stamps (the node's wall-clock time of publishing), not by arrival: on a busy machine what
+    was sent before a transition may arrive well after it."""
+    since = time.time() + 0.01   # (a State may be stamped up to one period ahead: early step on input)
     spin_for(ros, seconds)
-    return [len(c.msgs) for c in collectors] == before
+    late = [m for c in collectors for m in c.msgs if stamp_s(m.header.stamp) > since]
+    return not late
 
 
 def test_transitions_and_nothing_published_unless_active(ros, start_node, collect, tmp_path):
@@ -66,13 +68,13 @@ def test_transitions_and_nothing_published_unless_active(ros, start_node, collec
     assert not r.success and "inactive" in r.message, r.message
 
     assert _change(ros, "activate") and _state(ros) == "active"
-    assert states.wait(20, timeout=10.0), "nothing published while active"
+    assert states.wait(20), "nothing published while active"
     assert _change(ros, "deactivate") and _state(ros) == "inactive"
     assert _quiet(ros, [states, diags]), "published after deactivate"
     t_kept = max(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in states.msgs)
     # Activated again, the plant goes on from where it was (its state was kept).
     n = len(states.msgs)
-    assert _change(ros, "activate") and states.wait(n + 5, timeout=10.0)
+    assert _change(ros, "activate") and states.wait(n + 5)
     assert states.msgs[n].header.stamp.sec + states.msgs[n].header.stamp.nanosec * 1e-9 >= t_kept
     assert _change(ros, "deactivate")
 

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT, call, spin_for
+from conftest import ROOT, call, folder_bytes, wait_exit
 from _recording import half_car
 
 PERIODS = 1000
@@ -41,9 +41,12 @@ def lockstep_run(start_node, tmp_path, name, hog=False):
     hogs = cpu_hogs() if hog else []
     try:
         out = tmp_path / f"{name}.json"
-        ctl = subprocess.run([PY, str(SKYHOOK), str(out), str(PERIODS)], timeout=240, capture_output=True, text=True)
-        assert ctl.returncode == 0, ctl.stderr
-        assert node.proc.wait(timeout=60) == 0, node.log()
+        # The controller ends once it has every State; the node once its last period is done.
+        # Both are waited for while the node's log or recording grows (a slow run is no failure).
+        ctl = subprocess.Popen([PY, str(SKYHOOK), str(out), str(PERIODS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        rc = wait_exit(ctl, lambda: folder_bytes(tmp_path))
+        assert rc == 0, ctl.stderr.read()
+        assert node.wait() == 0, node.log()
     finally:
         for h in hogs:
             h.kill()

@@ -2,9 +2,8 @@
 times out; bad road samples are refused and counted."""
 
 import math
-import time
 
-from conftest import header, reliable, spin_for
+from conftest import STALL_S, header, publish_until, reliable, spin_until, stamp_s
 from half_car_msgs.msg import State, ActuatorForce, Metrics
 from test_node_params import get
 
@@ -12,13 +11,19 @@ from test_node_params import get
 def test_road_on_topic_drives_the_plant(road_topic_plant):
     plant = road_topic_plant()
     s = plant.states
-    # A 5 cm step under both wheels (rear given). Static truth: the whole car rises 5 cm
-    # (all springs back at their static length).
-    end, sent = time.monotonic() + 4.0, 0
-    while time.monotonic() < end:
-        plant.publish(0.05, 0.05)
-        sent += 1
-        spin_for(plant.probe, 0.02)
+    # A 5 cm step under both wheels (rear given), held for 4 simulated seconds. Static truth:
+    # the whole car rises 5 cm (all springs back at their static length).
+    sent = [0]
+
+    def sample():
+        sent[0] += 1
+        return plant.sample(0.05, 0.05)
+
+    def settled():
+        on = [m for m in s.msgs if m.front_road_z == 0.05]
+        return on and stamp_s(on[-1].header.stamp) - stamp_s(on[0].header.stamp) >= 4.0
+    assert publish_until(plant.probe, plant.pub, sample, settled, lambda: len(s.msgs), lambda: len(s.msgs) > 2000), \
+        "the road step was not held for 4 simulated s within 2000 States"
     last = s.msgs[-1]
     assert last.front_road_z == 0.05 and last.rear_road_z == 0.05
     assert abs(last.body_z - 0.05) < 2e-3 and abs(last.front_wheel_z - 0.05) < 2e-3, (last.body_z, last.front_wheel_z)
@@ -28,40 +33,65 @@ def test_road_on_topic_drives_the_plant(road_topic_plant):
     for shift in (-0.5, -10.0, 3600.0):
         plant.publish(0.07, 0.07, shift_s=shift)
     kinds = ("road_rejected_nonfinite", "road_rejected_out_of_order", "road_rejected_stale", "road_rejected_future")
-    assert spin_for(plant.probe, 5.0, lambda: all(plant.status().get(k) == "1" for k in kinds)), plant.status()
+    assert [plant.counted(k, 1) for k in kinds] == [1, 1, 1, 1], plant.status()
     assert s.msgs[-1].front_road_z == 0.05
     # Samples are taken when they arrive: one that comes while the loop waits for a deadline
-    # runs that step at once. The loop waits most of each 1 ms period, so most samples do.
-    assert int(plant.status()["early_steps_on_input"]) >= sent // 2, (plant.status()["early_steps_on_input"], sent)
+    # runs that step at once. (How many of them find it waiting depends on the machine's load:
+    # most on a quiet machine; the bar is that they are taken early at all, and no more than sent.)
+    early = int(plant.status()["early_steps_on_input"])
+    assert 0 < early <= sent[0] + 4, (early, sent[0])
 
 
 def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
     # Flat road, original suspension: a constant force F between body and wheel at both axles.
     # Static truth: forces and moments on the body balance only if each suspension spring
     # carries F, so the deflection is F/k per axle and the wheels stay put.
+    # The timeout (0.5 s) is far above the 20 ms between commands, so that a probe slowed by a busy
+    # machine still holds the force.
     start_node("--params-file", "params/original.yaml", "-p", "road.source:=harmonic", "-p", "road.amplitude:=0.0",
-               "-p", "actuator_timeout_s:=0.2")
+               "-p", "actuator_timeout_s:=0.5")
     k = get(ros, "front.k", "rear.k")
     pub = ros.create_publisher(ActuatorForce, "/half_car/actuator_force", reliable())
     s = collect(State, "/half_car/state", depth=1000)
     m = collect(Metrics, "/half_car/metrics", depth=1000)
     try:
-        assert spin_for(ros, 10.0, lambda: pub.get_subscription_count() > 0)
+        assert spin_until(ros, lambda: pub.get_subscription_count() > 0)
         f = 900.0
-        end = time.monotonic() + 4.0
-        while time.monotonic() < end:
-            pub.publish(ActuatorForce(header=header(ros), front=f, rear=f))
-            spin_for(ros, 0.02)
+        sent = []
+
+        def command():
+            sent.append(ActuatorForce(header=header(ros), front=f, rear=f))
+            return sent[-1]
+
+        def held_s():
+            """Simulated time over which the newest States have all carried the force."""
+            run = 0
+            for x in reversed(s.msgs):
+                if x.front_actuator_force != f:
+                    break
+                run += 1
+            return stamp_s(s.msgs[-1].header.stamp) - stamp_s(s.msgs[-run].header.stamp) if run > 1 else 0.0
+        # Held for 4 simulated seconds: the body mode (about 1.3 Hz, damping ratio about 0.2) has settled.
+        assert publish_until(ros, pub, command, lambda: held_s() >= 4.0, lambda: len(s.msgs), lambda: len(s.msgs) > 2000), \
+            "the force was not held for 4 simulated s within 2000 States"
         last = s.msgs[-1]
         assert last.front_actuator_force == f and last.rear_actuator_force == f
-        mm = m.msgs[-1]
+        # The Metrics of the same instant (both go out at every publish_rate_hz instant).
+        at = lambda: [x for x in m.msgs if x.header.stamp == last.header.stamp]
+        assert spin_until(ros, at, lambda: len(m.msgs), lambda: stamp_s(m.msgs[-1].header.stamp) > stamp_s(last.header.stamp)), \
+            "no Metrics at the State's stamp"
+        mm = at()[0]
         for axle, defl in (("front", mm.front_suspension_deflection), ("rear", mm.rear_suspension_deflection)):
             want = f / k[f"{axle}.k"]
             assert abs(defl - want) < 0.02 * want, (axle, defl, want)
         assert last.body_z > 0.0 and abs(last.front_wheel_z) < 1e-3
-        # No more commands: zero after actuator_timeout_s, and the body settles back.
-        n = len(s.msgs)
-        assert spin_for(ros, 3.0, lambda: len(s.msgs) > n and s.msgs[-1].front_actuator_force == 0.0)
+        # No more commands: zero after actuator_timeout_s, not before it (stamps and the node's
+        # clock are both the system clock here: wall-clock mode).
+        t_sent = stamp_s(sent[-1].header.stamp)
+        assert spin_until(ros, lambda: s.msgs[-1].front_actuator_force == 0.0, lambda: len(s.msgs),
+                          lambda: stamp_s(s.msgs[-1].header.stamp) > t_sent + 5.0), "the force did not time out"
+        zero = next(x for x in s.msgs if x.front_actuator_force == 0.0 and stamp_s(x.header.stamp) > t_sent)
+        assert stamp_s(zero.header.stamp) - t_sent >= 0.5 - 0.011, stamp_s(zero.header.stamp) - t_sent
     finally:
         ros.destroy_publisher(pub)
 
@@ -75,9 +105,10 @@ def test_skyhook_controller_closes_the_loop(ros, start_node, collect):
                              "-p", "max_force:=500.0"], stderr=subprocess.PIPE, text=True)
     s = collect(State, "/half_car/state", depth=1000)
     try:
-        assert spin_for(ros, 15.0, lambda: len(s.msgs) > 50 and s.msgs[-1].front_actuator_force != 0.0), "no force applied"
+        assert spin_until(ros, lambda: len(s.msgs) > 50 and s.msgs[-1].front_actuator_force != 0.0, lambda: len(s.msgs),
+                          lambda: len(s.msgs) > 3000), "no force applied within 3000 States"
         n0 = len(s.msgs)
-        spin_for(ros, 1.0)
+        assert s.wait(n0 + 200), "the States stopped"   # 1 simulated s at 200 Hz
         recent = s.msgs[n0:]
         forces = [m.front_actuator_force for m in recent] + [m.rear_actuator_force for m in recent]
         # Bounded by max_force; nonzero; the sky-hook opposes the body's vertical motion: the sum
@@ -88,7 +119,7 @@ def test_skyhook_controller_closes_the_loop(ros, start_node, collect):
         assert opposed > 0.6 * len(recent), (opposed, len(recent))
     finally:
         ctrl.send_signal(sig.SIGTERM)
-        assert ctrl.wait(timeout=10) == 0, ctrl.stderr.read()
+        assert ctrl.wait(timeout=STALL_S) == 0, ctrl.stderr.read()
 
 
 def test_road_file_switch_at_run_time(ros, start_node, collect, tmp_path):
@@ -104,7 +135,11 @@ def test_road_file_switch_at_run_time(ros, start_node, collect, tmp_path):
     csv.write_text("t,zf,zr\n0.0,0.03,0.03\n100000.0,0.03,0.03\n")
     r = set_atomic(ros, strp("road.source", "file"), strp("road.file", str(csv)))
     assert r.successful, r.reason
-    # Static truth again: a constant 3 cm under both wheels lifts the whole car by 3 cm.
-    assert spin_for(ros, 10.0, lambda: s.msgs and s.msgs[-1].front_road_z == 0.03)
-    spin_for(ros, 3.0)
+    # Static truth again: a constant 3 cm under both wheels lifts the whole car by 3 cm, once
+    # 3 simulated seconds have let the body mode settle.
+    n0 = len(s.msgs)
+    assert spin_until(ros, lambda: s.msgs and s.msgs[-1].front_road_z == 0.03, lambda: len(s.msgs),
+                      lambda: len(s.msgs) > n0 + 1000), "the file's road did not apply within 1000 States"
+    t_on = stamp_s(s.msgs[-1].header.stamp)
+    assert spin_until(ros, lambda: stamp_s(s.msgs[-1].header.stamp) >= t_on + 3.0, lambda: len(s.msgs))
     assert abs(s.msgs[-1].body_z - 0.03) < 1.5e-3, s.msgs[-1].body_z

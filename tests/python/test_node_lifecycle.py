@@ -5,17 +5,17 @@ import os
 import signal
 import time
 
-from conftest import node_names, spin_for
+from conftest import node_names, spin_until
 
 
 def _leave(ros, start_node, sig):
     n = start_node()
     t0 = time.monotonic()
     n.proc.send_signal(sig)
-    assert n.proc.wait(timeout=10.0) == 0, n.log()
+    assert n.wait() == 0, n.log()
     # Without dropping the node it would linger ~50 s (DDS lease); the bench measures the
     # exact time, this checks it is gone well before the lease could expire.
-    gone = spin_for(ros, 10.0, lambda: "/half_car" not in node_names(ros))
+    gone = spin_until(ros, lambda: "/half_car" not in node_names(ros), stall_s=30.0)
     assert gone, f"/half_car still on the graph {time.monotonic() - t0:.1f} s after the signal"
     assert "summary" in n.log()
 

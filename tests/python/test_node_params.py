@@ -3,7 +3,7 @@ refusals with the reason and no change, /parameter_events."""
 
 import math
 
-from conftest import call, spin_for, stamp_s
+from conftest import call, spin_until, stamp_s
 from half_car_msgs.msg import Metrics
 from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType, ParameterEvent
 from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes, ListParameters,
@@ -89,18 +89,18 @@ def test_bad_sets_are_refused_with_reason_and_change_nothing(ros, start_node):
 def test_good_sets_apply_and_are_announced(ros, start_node, collect):
     start_node()
     ev = collect(ParameterEvent, "/parameter_events", depth=100)
-    spin_for(ros, 0.5)
+    assert spin_until(ros, lambda: ev.sub.get_publisher_count() > 0), "no /parameter_events writer matched"
     (r,) = set_each(ros, dbl("front.b", 150.0))
     assert r.successful, r.reason
     assert get(ros, "front.b")["front.b"] == 150.0
     # Switching the absorber alone resets kb/cb to the new kind's defaults: announced too.
     ra = set_atomic(ros, strp("absorber", "ines"))
     assert ra.successful, ra.reason
-    spin_for(ros, 3.0, lambda: any(any(p.name == "rear.cb" for p in e.changed_parameters) for e in ev.msgs))
+    spin_until(ros, lambda: any(any(p.name == "rear.cb" for p in e.changed_parameters) for e in ev.msgs))
     changed = {p.name for e in ev.msgs if e.node == N for p in e.changed_parameters}
     assert {"front.b", "absorber", "front.kb", "front.cb", "rear.kb", "rear.cb"} <= changed, changed
     m = collect(Metrics, "/half_car/metrics")
-    assert m.wait(5, 5.0) and m.msgs[-1].absorber == "ines"
+    assert m.wait(5) and m.msgs[-1].absorber == "ines"
 
 
 def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, collect):
@@ -112,7 +112,8 @@ def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, 
     ev = collect(ParameterEvent, "/parameter_events", depth=100)
 
     def rms_at_sim(t_min):
-        assert spin_for(ros, 30.0, lambda: m.msgs and stamp_s(m.msgs[-1].header.stamp) >= t_min), "sim time did not advance"
+        assert spin_until(ros, lambda: m.msgs and stamp_s(m.msgs[-1].header.stamp) >= t_min, lambda: len(m.msgs)), \
+            "sim time did not advance"
         return m.msgs[-1].body_vertical_accel_rms
 
     a1 = rms_at_sim(10.0)
@@ -121,7 +122,7 @@ def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, 
     assert r.successful, r.reason
     # When it applied, in the node's time: the stamp of its parameter event (sim time). The
     # service call itself may take a wall second (discovery) = 10 simulated seconds.
-    assert spin_for(ros, 10.0, lambda: any(p.name == "road.amplitude" for e in ev.msgs for p in e.changed_parameters))
+    assert spin_until(ros, lambda: any(p.name == "road.amplitude" for e in ev.msgs for p in e.changed_parameters))
     t_change = next(stamp_s(e.stamp) for e in ev.msgs if any(p.name == "road.amplitude" for p in e.changed_parameters))
     assert t_change > 10.0
     # Transient (body mode ~1.3 Hz, damping ratio ~0.2) decays within 3 s; then a 2 s window.

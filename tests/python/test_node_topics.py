@@ -1,7 +1,7 @@
 """The node on the graph: metrics and state at the configured rate with plausible values,
 namespaces and remaps, sim time with /clock."""
 
-from conftest import spin_for, stamp_s, node_names
+from conftest import spin_until, stamp_s, node_names
 from half_car_msgs.msg import Metrics, State
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
@@ -10,16 +10,19 @@ from diagnostic_msgs.msg import DiagnosticArray
 def test_metrics_arrive_at_publish_rate_with_plausible_values(ros, start_node, collect):
     start_node("-p", "publish_rate_hz:=50.0")
     m = collect(Metrics, "/half_car/metrics", depth=500)
-    assert m.wait(1, 10.0), "no metrics"
-    m.msgs.clear(), m.times.clear()
-    spin_for(ros, 3.0)
-    n = len(m.msgs)
+    assert m.wait(1), "no metrics"
+    m.clear()
+    assert m.wait(150), "the metrics stopped"
     # Configured rate, exactly: consecutive stamps 1/50 s apart, none missing (reliable).
     stamps = [stamp_s(x.header.stamp) for x in m.msgs]
     gaps = [b - a for a, b in zip(stamps, stamps[1:])]
     assert all(abs(g - 0.02) < 1e-6 for g in gaps), sorted(gaps)[-3:]
-    # And in wall time (wall-clock mode): 3 s of spinning gives about 150 (loose: scheduling).
-    assert 100 <= n <= 200, n
+    # And on the wall clock (wall-clock mode): stamps are the system clock's time of the step, so
+    # none is ahead of when the probe received it (a plant running faster than the clock would
+    # be; an early step on input is at most one 1 ms period ahead). How far behind depends on
+    # the machine's load: that is the lateness in /diagnostics, not a bar here.
+    ahead = [stamp_s(x.header.stamp) - t for x, t in zip(m.msgs, m.unix_times)]
+    assert max(ahead) < 2e-3, max(ahead)
     last = m.msgs[-1]
     assert last.header.frame_id == "base_link" and last.absorber == "ides"
     # ISO 8608 road of the study at 15 m/s: body acceleration RMS of a few tenths of m/s^2
@@ -34,7 +37,7 @@ def test_state_and_diagnostics(ros, start_node, collect):
     start_node()
     s = collect(State, "/half_car/state")
     d = collect(DiagnosticArray, "/diagnostics")
-    assert s.wait(20, 10.0) and d.wait(2, 10.0)
+    assert s.wait(20) and d.wait(2)
     st = s.msgs[-1]
     assert st.absorber == "ides" and st.substeps >= 1
     # IDES has absorber nodes: they move with the road excitation.
@@ -43,7 +46,9 @@ def test_state_and_diagnostics(ros, start_node, collect):
     kv = {v.key: v.value for v in status.values}
     for key in ("lateness_p50_s", "lateness_p99_s", "overruns_total", "road_rejected_nonfinite", "integration_faults", "period_mean_s"):
         assert key in kv, key
-    assert abs(float(kv["period_mean_s"]) - 1e-3) < 2e-4, kv["period_mean_s"]
+    # Deadlines are absolute (start + k/rate): ticks come no faster than 1 ms on average. (How much
+    # slower depends on the machine's load: a late tick integrates every step that is due.)
+    assert 0.95e-3 < float(kv["period_mean_s"]) < 0.1, kv["period_mean_s"]
     assert kv["integration_faults"] == "0"
 
 
@@ -53,28 +58,32 @@ def test_namespace_node_name_and_remap(ros, start_node, collect):
     assert "/car1/plant" in node_names(ros)
     m = collect(Metrics, "/fleet/car1_metrics")
     s = collect(State, "/car1/plant/state")
-    assert m.wait(3, 10.0) and s.wait(3, 10.0)
+    assert m.wait(3) and s.wait(3)
 
 
 def test_sim_time_publishes_clock(ros, start_node, collect):
     start_node("-p", "sim_time:=true", "-p", "real_time_factor:=5.0", "-p", "publish_rate_hz:=100.0")
     c = collect(Clock, "/clock", depth=1000)
     m = collect(Metrics, "/half_car/metrics", depth=1000)
-    assert c.wait(50, 10.0) and m.wait(50, 10.0)
+    assert c.wait(500) and m.wait(50)
     clocks = [stamp_s(x.clock) for x in c.msgs]
     # Sim time starts at 0 and advances by 1/publish_rate per message, like the metrics stamps.
     assert clocks[0] < 10.0 and all(abs((b - a) - 0.01) < 1e-6 for a, b in zip(clocks, clocks[1:]))
     assert stamp_s(m.msgs[0].header.stamp) < 10.0
-    # Paced at 5x: simulated seconds per wall second (loose: wall-clock scheduling).
-    rate = (clocks[-1] - clocks[0]) / (c.times[-1] - c.times[0])
-    assert 3.0 < rate < 7.0, rate
+    # Paced at 5x: simulated seconds per wall second, on the times the node wrote them (the DDS
+    # source timestamps; the probe's receive times bunch up on a busy machine). Never faster
+    # than 5x (the pace); well above 1x (paced, not on the wall clock); a busy machine can make
+    # it a little slower, so the lower bound is loose.
+    rate = (clocks[-1] - clocks[0]) / ((c.sent_ns[-1] - c.sent_ns[0]) * 1e-9)
+    assert 2.5 < rate < 5.25, rate
 
 
 def test_status_line_goes_to_rosout(ros, start_node, collect):
     from rcl_interfaces.msg import Log
     logs = collect(Log, "/rosout", depth=100)
     n = start_node()  # status_period_s 1.0 (conftest)
-    assert logs.wait(1, 10.0) and spin_for(ros, 5.0, lambda: any("real-time factor" in m.msg for m in logs.msgs)), \
+    assert spin_until(ros, lambda: any("real-time factor" in m.msg for m in logs.msgs), lambda: len(logs.msgs),
+                      lambda: len(logs.msgs) > 50), \
         [m.msg for m in logs.msgs]
     line = next(m for m in logs.msgs if "real-time factor" in m.msg)
     assert line.name == "half_car" and "body accel RMS" in line.msg

@@ -2,9 +2,9 @@
 `half_car simulate` gives for the same settings; a wall-clock run with a parameter change
 ended by SIGTERM leaves a complete file that both readers decode, split at the change."""
 import json
-import time
 
-from conftest import call, spin_for
+from conftest import call
+from half_car_msgs.msg import State
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
 
@@ -25,7 +25,7 @@ def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
     n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
                    "-p", "stop_after_s:=4.0", "-p", "road.seed:=5", "-p", "absorber:=ines",
                    "-p", f"record.path:={path}", wait=False)
-    assert n.proc.wait(timeout=120) == 0, n.log()
+    assert n.wait() == 0, n.log()
     assert "recorded" in n.log() and "0 dropped" in n.log()
     for window, sim_args in [((), ("--warmup", "0")), (("--from", "1", "--to", "4"), ("--warmup", "1"))]:
         a = json.loads(half_car("analyze", path, "--json", *window).stdout)
@@ -38,14 +38,15 @@ def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
     assert len(rosbags_messages(path)) == len(msgs)
 
 
-def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, tmp_path):
+def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, collect, tmp_path):
     path = tmp_path / "wall.mcap"
     n = start_node("-p", f"record.path:={path}")
-    spin_for(ros, 1.0)
+    s = collect(State, "/half_car/state", depth=1000)
+    assert s.wait(100)   # a simulated second (100 Hz) before the change and after it
     _set_front_b(ros, 150.0)
-    spin_for(ros, 1.0)
+    n0 = len(s.msgs)
+    assert s.wait(n0 + 100)
     assert n.terminate() == 0
-    time.sleep(0.1)
     msgs = mcap_messages(path, validate_crcs=True)  # complete: summary, CRCs
     rb = rosbags_messages(path)
     assert len(rb) == len(msgs)
@@ -61,7 +62,7 @@ def test_wall_clock_run_with_a_change_ended_by_sigterm(ros, start_node, tmp_path
     assert info["complete"] and info["rosbag2_metadata"]
 
 
-def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_node, tmp_path):
+def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_node, collect, tmp_path):
     """record.max_duration_s:=1 on a wall-clock run of about 4 s with a change of front.b,
     ended by SIGTERM: parts run_0000.mcap, ... each complete on its own for both Python readers
     and for record-info, spanning at most 1 s of its own messages, beginning with the parameter
@@ -69,13 +70,15 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     every State once (100 Hz stamps, no gap)."""
     path = tmp_path / "run.mcap"
     n = start_node("-p", f"record.path:={path}", "-p", "record.max_duration_s:=1.0")
-    spin_for(ros, 1.5)
+    s = collect(State, "/half_car/state", depth=1000)
+    assert s.wait(150)   # 1.5 simulated s (100 Hz) before the change, 2.5 after it
     _set_front_b(ros, 150.0)
-    spin_for(ros, 2.5)
+    n0 = len(s.msgs)
+    assert s.wait(n0 + 250)
     assert n.terminate() == 0
     files = sorted(tmp_path.glob("run*.mcap"))
     assert [f.name for f in files[:3]] == ["run_0000.mcap", "run_0001.mcap", "run_0002.mcap"], files
-    assert 4 <= len(files) <= 9, files
+    assert len(files) >= 4, files
     assert not path.exists()
     assert f"(the last of {len(files)} parts)" in n.log(), n.log()
     stamps = []
@@ -84,6 +87,9 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
         assert len(rosbags_messages(f)) == len(msgs)
         own = [m.log_time for t, _, m, _ in msgs if t != "/parameter_events"]
         assert max(own) - min(own) < 1_000_000_000, f.name
+        # Cut at 1 s, not sooner: every part but the last spans most of a second (so the number
+        # of parts follows the run's length, whatever the machine's speed).
+        assert f == files[-1] or max(own) - min(own) > 900_000_000, (f.name, (max(own) - min(own)) / 1e9)
         stamps += [ns(d.header.stamp) for t, _, _, d in msgs if t == "/half_car/state"]
         events = [d for t, _, _, d in msgs if t == "/parameter_events"]
         # The first event holds every parameter (the run's start), in every part.

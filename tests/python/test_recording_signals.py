@@ -5,6 +5,7 @@ import signal
 import subprocess
 import time
 
+from conftest import STALL_S, wait_until
 from _recording import BIN, half_car, mcap_messages, mcap_stream_messages, ns, rosbags_messages
 
 DT_NS = 1_000_000
@@ -21,12 +22,20 @@ def start(out):
     return p
 
 
+def flushed(out, states):
+    """Wait until the chunks flushed to `out` (every 0.5 s) hold `states` States: the run is
+    waited for however slowly it goes, and fails only if the file stops growing."""
+    def count():
+        return sum(1 for t, *_ in mcap_stream_messages(out)[0] if t == "/state")
+    assert wait_until(lambda: count() >= states, lambda: out.stat().st_size), f"{count()} States flushed, then no growth"
+
+
 def test_sigterm_finishes_a_complete_crc_valid_file(tmp_path):
     out = tmp_path / "term.mcap"
     p = start(out)
-    time.sleep(2.5)
+    flushed(out, 2000)
     p.send_signal(signal.SIGTERM)
-    stdout, _ = p.communicate(timeout=30)
+    stdout, _ = p.communicate(timeout=STALL_S)
     assert p.returncode == 0
     summary = json.loads(stdout)
     assert summary["interrupted"] and summary["error"] is None and summary["dropped_full"] == 0
@@ -44,10 +53,10 @@ def test_sigterm_finishes_a_complete_crc_valid_file(tmp_path):
 def test_sigkill_loses_at_most_the_last_second(tmp_path):
     out = tmp_path / "kill.mcap"
     p = start(out)
-    time.sleep(3.2)
+    flushed(out, 2000)
     killed_at = time.time_ns()
     p.kill()
-    p.wait(timeout=30)
+    p.wait(timeout=STALL_S)
     assert p.returncode == -signal.SIGKILL
     msgs, err = mcap_stream_messages(out)
     assert err is not None  # no summary: the file was cut

@@ -8,7 +8,7 @@ otherwise go out before anyone listened (skipped, not failed: no reader, no writ
 
 import json
 
-from conftest import call, spin_for, stamp_s
+from conftest import call, spin_for, spin_until, stamp_s
 
 SIM_S = 20.0
 PUBLISH_HZ = 100.0  # the default publish_rate_hz
@@ -41,13 +41,14 @@ def test_every_state_arrives_at_real_time_factor_0(ros, start_node, tmp_path):
         assert _change(ros, "configure")
         # Matched both ways: the probe sees the node's writer; a second more lets the node's
         # graph watcher see the probe's reader (its SEDP announcement goes out at the same time).
-        assert spin_for(ros, 15.0, lambda: sub.get_publisher_count() > 0), "the State writer never matched"
+        assert spin_until(ros, lambda: sub.get_publisher_count() > 0), "the State writer never matched"
         spin_for(ros, 1.0)
         assert _change(ros, "activate")
         expected = round(SIM_S * PUBLISH_HZ)
-        spin_for(ros, 120.0, lambda: len(stamps) >= expected or node.proc.poll() is not None)
-        assert node.proc.wait(timeout=60) == 0, node.log()
-        spin_for(ros, 1.0)  # anything still in flight
+        spin_until(ros, lambda: len(stamps) >= expected or node.proc.poll() is not None, lambda: len(stamps))
+        assert node.wait() == 0, node.log()
+        # Anything still in flight (the node's writers linger to repair what a reader missed).
+        spin_until(ros, lambda: len(stamps) >= expected, lambda: len(stamps), stall_s=5.0)
     finally:
         ros.destroy_subscription(sub)
     summary = _summary(node.log())

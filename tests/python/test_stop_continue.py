@@ -8,7 +8,7 @@ import os
 import signal
 import time
 
-from conftest import call, counted, stamp_s
+from conftest import STALL_S, call, counted, stamp_s
 from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import State
 from rcl_interfaces.srv import GetParameters
@@ -31,7 +31,7 @@ def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect)
     assert len(before) == 2, before   # the participant's event loop and discovery
     s = collect(State, "/half_car/state", depth=1000)
     d = collect(DiagnosticArray, "/diagnostics")
-    assert s.wait(20, 10.0), "no state before the stop"
+    assert s.wait(20), "no state before the stop"
     # Twice kill -STOP / -CONT. (Ctrl-Z's SIGTSTP stops the node the same way from a terminal;
     # sent by a test, the kernel may discard it: a process group without a controlling
     # shell ignores the terminal's stop signals.)
@@ -41,14 +41,14 @@ def test_topics_and_services_survive_stop_and_continue(ros, start_node, collect)
         os.kill(pid, signal.SIGCONT)
         time.sleep(0.5)
         assert dds_threads(pid) == before, f"after {stop.name}: DDS threads {dds_threads(pid)}, were {before}"
-        s.msgs.clear()
-        assert s.wait(50, 10.0), f"after {stop.name} and SIGCONT: {len(s.msgs)} states in 10 s"
+        s.clear()
+        assert s.wait(50), f"after {stop.name} and SIGCONT: {len(s.msgs)} states, then none for {STALL_S:.0f} s"
         # The stream goes on in simulated time (no gap bigger than the stop's length).
         t = [stamp_s(m.header.stamp) for m in s.msgs]
         assert all(b > a for a, b in zip(t, t[1:])), "states out of order"
     # Two stops of 1 s at 1 kHz: the missed time is left out (counted), not integrated in a burst.
     assert counted(ros, d, "skipped_steps", 1500) >= 1500
     # The services answer too.
-    r = call(ros, GetParameters, "/half_car/get_parameters", GetParameters.Request(names=["front.b"]), timeout=10.0)
+    r = call(ros, GetParameters, "/half_car/get_parameters", GetParameters.Request(names=["front.b"]))
     assert len(r.values) == 1 and r.values[0].double_value > 0.0
     assert n.terminate() == 0, n.log()

@@ -19,8 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, spin_for
+from conftest import ROOT, loop_status, spin_for, spin_until, wait_exit, wait_until
 from _recording import half_car, mcap_messages
+from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import RoadProfile
 from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType
 from test_node_params import set_each
@@ -69,16 +70,20 @@ class Script:
         self.log.seek(0)
         return self.log.read()
 
-    def wait_recording(self, n_files, min_bytes=1, timeout=120.0):
-        """Until `n_files` recordings of this script exist and each holds at least `min_bytes`."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            assert self.proc.poll() is None, f"script ended early:\n{self.output()}"
+    def progress(self):
+        """What a working script grows: its output, and its recordings (the first build too)."""
+        return os.path.getsize(self.log.name), sum(f.stat().st_size for f in self.files())
+
+    def wait_recording(self, n_files, min_bytes=1):
+        """Until `n_files` recordings of this script exist and each holds at least `min_bytes`;
+        fails when the script ended, or when neither its output nor its files grew for STALL_S."""
+        def there():
             fs = self.files()
-            if len(fs) >= n_files and all(f.stat().st_size >= min_bytes for f in fs):
-                return fs
-            time.sleep(0.2)
-        raise AssertionError(f"{n_files} recordings did not appear:\n{self.output()}")
+            return len(fs) >= n_files and all(f.stat().st_size >= min_bytes for f in fs)
+        ok = wait_until(there, self.progress, lambda: self.proc.poll() is not None)
+        assert self.proc.poll() is None, f"script ended early:\n{self.output()}"
+        assert ok, f"{n_files} recordings did not appear:\n{self.output()}"
+        return self.files()
 
     def stop(self, how):
         if how == "sigterm":
@@ -86,10 +91,10 @@ class Script:
         else:   # Ctrl-C in a terminal: SIGINT to every process of the foreground group
             os.killpg(self.proc.pid, signal.SIGINT)
         try:
-            return self.proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
+            return wait_exit(self.proc, self.progress)
+        except AssertionError:
             os.killpg(self.proc.pid, signal.SIGKILL)
-            raise AssertionError(f"the script did not return within 60 s of {how}:\n{self.output()}")
+            raise AssertionError(f"the script stopped making progress after {how}:\n{self.output()}")
 
     def cleanup(self):
         for p, _ in processes_with(self.marker):
@@ -180,12 +185,11 @@ def clock_endpoints(ros, node_name):
 
 def test_clock_has_one_type_and_only_in_sim_time(ros, start_node):
     wall = start_node("-r", "__node:=wall_plant", fqn="/wall_plant")
-    spin_for(ros, 2.0)
-    assert "/wall_plant/state" in dict(ros.get_topic_names_and_types())
+    assert spin_until(ros, lambda: "/wall_plant/state" in dict(ros.get_topic_names_and_types()))
     assert clock_endpoints(ros, "wall_plant") == []
     wall.terminate()
     start_node("-r", "__node:=sim_plant", "-p", "sim_time:=true", "-p", "real_time_factor:=1.0", fqn="/sim_plant")
-    assert spin_for(ros, 10.0, lambda: clock_endpoints(ros, "sim_plant") != [])
+    assert spin_until(ros, lambda: clock_endpoints(ros, "sim_plant") != [])
     spin_for(ros, 1.0)
     # One publisher, of the one type, and no subscription (ros2-client's spinner subscribed
     # /clock as builtin_interfaces/msg/Time).
@@ -200,9 +204,9 @@ def test_unstamped_road_samples_all_apply(road_topic_plant):
     heights = [0.01, 0.02, 0.03, 0.015, 0.0]
     for z in heights:
         plant.pub.publish(RoadProfile(front=z))   # header left default: stamp 0
-        assert spin_for(plant.probe, 5.0, lambda: s.msgs and s.msgs[-1].front_road_z == z), (z, s.msgs[-1].front_road_z)
+        assert plant.shows(z), (z, s.msgs[-1].front_road_z)
     n = len(d.msgs)
-    assert spin_for(plant.probe, 5.0, lambda: len(d.msgs) > n + 1)
+    assert d.wait(n + 2)
     values = {kv.key: kv.value for st in d.msgs[-1].status for kv in st.values}
     refused = {k: v for k, v in values.items() if k.startswith("road_rejected") and v != "0"}
     assert refused == {}, refused
@@ -211,9 +215,9 @@ def test_unstamped_road_samples_all_apply(road_topic_plant):
 def test_a_second_node_on_one_record_path_refuses_and_the_first_file_survives(ros, start_node, tmp_path):
     path = tmp_path / "shared.mcap"
     first = start_node("-p", f"record.path:={path}")
-    spin_for(ros, 2.0)
+    assert spin_until(ros, path.exists), "the first node made no recording"
     second = start_node("-r", "__node:=second", "-p", f"record.path:={path}", fqn="/second", wait=False)
-    rc = second.proc.wait(timeout=20)
+    rc = second.wait()
     assert rc != 0, second.log()
     assert str(path) in second.log() and "exists" in second.log(), second.log()
     spin_for(ros, 1.0)
@@ -221,18 +225,21 @@ def test_a_second_node_on_one_record_path_refuses_and_the_first_file_survives(ro
     assert_whole_recording(path, "", "half_car")
 
 
-def test_real_time_factor_to_zero_at_run_time_records_every_message(ros, start_node, tmp_path):
+def test_real_time_factor_to_zero_at_run_time_records_every_message(ros, start_node, collect, tmp_path):
     # Sim time paced at 1x, then as fast as possible: every State of the run is in the file, one
     # per publication period without a gap, and the node reports no loss.
     path = tmp_path / "fast.mcap"
     n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=1.0", "-p", "publish_rate_hz:=100.0",
                    "-p", f"record.path:={path}")
-    spin_for(ros, 1.0)
+    # Watched through /diagnostics only (1 Hz): a State reader would pace the fast run.
+    d = collect(DiagnosticArray, "/diagnostics")
+    sim_s = lambda: float(loop_status(d).get("sim_time_s", "0"))
+    assert spin_until(ros, lambda: sim_s() >= 1.0, sim_s)
     p = Parameter(name="real_time_factor", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.0))
     (r,) = set_each(ros, p)
     assert r.successful, r.reason
-    spin_for(ros, 3.0)
-    assert n.terminate(timeout=60) == 0, n.log()
+    assert spin_until(ros, lambda: sim_s() >= 40.0, sim_s), "the fast run did not go on"
+    assert n.terminate() == 0, n.log()
     log = n.log()
     assert "recorder lost" not in log and " 0 dropped" in log, log[-3000:]
     stamps = [d.header.stamp.sec * 10**9 + d.header.stamp.nanosec
