@@ -2,37 +2,76 @@
 # The one test command: installs what the tests need, builds, and runs every test
 # (Rust unit/integration tests, then the Python tests inside a loopback-only namespace).
 #
-# Options (before any arguments for pytest, which follow them):
+# Options (first; every argument after them goes to pytest):
 #   --load N   run the tests beside N busy loops at normal priority, as a shared CI machine may
 #              meet them (started after the build, stopped when the tests end). Use it before
 #              calling a change done: `bash tests/run.sh --load 2` on a 2-core machine.
 #   --python   only the Python tests (the binaries are still built); for iterating on them.
-# Example: bash tests/run.sh --load 2 --python -k hostile
+# Examples: bash tests/run.sh --load 2 --python -k hostile
+#           bash tests/run.sh --python tests/python/test_node_topics.py   (paths from the repo root)
+# Exit status: the failing phase's (cargo's, pytest's: 5 when no test was selected); 130 or 143
+# when stopped by SIGINT or SIGTERM, which reach the running phase (and every process of the
+# tests' namespace) so that nothing goes on after this script has returned.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 
+usage() { echo "tests/run.sh: $1 (usage: tests/run.sh [--load N] [--python] [pytest arguments...])" >&2; exit 2; }
 load=0
 python_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --load)
-      [[ "${2:-}" =~ ^[0-9]+$ ]] || { echo "tests/run.sh: --load takes a count of busy loops (0 or more), got '${2:-}'" >&2; exit 2; }
+      [[ "${2:-}" =~ ^[0-9]+$ ]] || usage "--load takes a count of busy loops (0 or more), got '${2:-}'"
       load="$2"; shift 2 ;;
     --python) python_only=1; shift ;;
+    --) shift; break ;;
     *) break ;;
   esac
 done
+# Pytest's arguments follow; one of ours among them is a mistake (it would reach pytest, or a
+# misspelt --python would run the cargo tests first).
+for a in "$@"; do
+  case "$a" in
+    --load|--python) usage "'$a' goes before the pytest arguments" ;;
+  esac
+done
+# The Python tests' folder, unless the arguments name tests themselves (a file, a folder, a node id).
+targets=(tests/python)
+for a in "$@"; do
+  [[ "$a" != -* && -e "${a%%::*}" ]] && targets=()
+done
 
-bash tests/setup_env.sh
+# A signal to this script reaches the phase that runs (each runs in its own session, so a
+# terminal's Ctrl-C comes here first): cargo's whole process group, or tests/netns.sh, which
+# stops every process of the namespace and waits for them (a node closes its recording).
+child=""
+stopped=""
+forward() { stopped=$1; [ -z "$child" ] || kill -TERM -- "-$child" 2>/dev/null || true; }
+trap 'forward 130' INT
+trap 'forward 143' TERM
+phase() {   # run "$@" as a phase; its exit status (or this script's, if it was stopped)
+  setsid -w "$@" &
+  child=$!
+  local rc=0
+  while :; do
+    wait "$child" && rc=0 || rc=$?
+    kill -0 "$child" 2>/dev/null || break
+  done
+  child=""
+  [ -z "$stopped" ] || exit "$stopped"
+  return "$rc"
+}
+
+phase bash tests/setup_env.sh
 export HALF_CAR_VENV="${HALF_CAR_VENV:-$here/.cache/venv}"
 
 echo "== cargo build --release"
-cargo build --release --bins
+phase cargo build --release --bins
 if [ "$python_only" = 0 ]; then
   # Compiled before any load starts: the load is for the tests, not the compiler.
-  cargo test --release --no-run -q
-  cargo test --release --lib --no-default-features --no-run -q
+  phase cargo test --release --no-run -q
+  phase cargo test --release --lib --no-default-features --no-run -q
 fi
 
 hogs=()
@@ -44,8 +83,9 @@ stop_hogs() {   # keeps the tests' exit status (the killed loops' 143 must not r
 trap stop_hogs EXIT
 if [ "$load" -gt 0 ]; then
   for _ in $(seq "$load"); do
-    # A busy loop that also ends by itself once this script is gone (even after a SIGKILL).
-    bash -c "while kill -0 $$ 2>/dev/null; do :; done" &
+    # A busy loop that also ends by itself once this script is gone, even after a SIGKILL (a
+    # zombie counts as gone: kill -0 would still reach it).
+    bash -c 'while read -r _ _ s _ < /proc/'$$'/stat && [ "$s" != Z ]; do :; done 2>/dev/null' &
     hogs+=($!)
   done
   echo "== load: $load busy loops beside the tests (pids ${hogs[*]})"
@@ -53,10 +93,10 @@ fi
 
 if [ "$python_only" = 0 ]; then
   echo "== cargo test --release"
-  cargo test --release
+  phase cargo test --release
   echo "== cargo test --release --lib --no-default-features (the library without the command line)"
-  cargo test --release --lib --no-default-features -q
+  phase cargo test --release --lib --no-default-features -q
 fi
 
 echo "== python tests (private network namespace)"
-bash tests/netns.sh "$HALF_CAR_VENV/bin/python" -m pytest -q tests/python "$@"
+phase bash tests/netns.sh "$HALF_CAR_VENV/bin/python" -m pytest -q "${targets[@]}" "$@"

@@ -29,17 +29,23 @@ def mcap_messages(path, validate_crcs=True):
         return [(ch.topic, sc, m, d) for sc, ch, m, d in reader.iter_decoded_messages(log_time_order=False)]
 
 
-def mcap_stream_messages(path):
-    """Messages of a possibly cut-off file, read front to back until the cut: (messages, error)."""
+def mcap_stream_messages(source, decode=True):
+    """Messages of a possibly cut-off file (a path, or a binary stream), read front to back until
+    the cut: (messages, error); each message (topic, schema, message, decoded or None)."""
     from mcap.reader import NonSeekingReader
     from mcap_ros2.decoder import DecoderFactory
 
     out, err = [], None
-    with open(path, "rb") as f:
+    f = open(source, "rb") if isinstance(source, (str, os.PathLike)) else source
+    with f:
         reader = NonSeekingReader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         try:
-            for sc, ch, m, d in reader.iter_decoded_messages(log_time_order=False):
-                out.append((ch.topic, sc, m, d))
+            if decode:
+                for sc, ch, m, d in reader.iter_decoded_messages(log_time_order=False):
+                    out.append((ch.topic, sc, m, d))
+            else:
+                for sc, ch, m in reader.iter_messages(log_time_order=False):
+                    out.append((ch.topic, sc, m, None))
         except Exception as e:  # the cut: an incomplete record at the end
             err = e
     return out, err

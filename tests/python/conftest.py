@@ -6,6 +6,7 @@ network namespace with only loopback): nothing leaves the host, nothing reaches 
 
 import math
 import os
+import re
 import signal
 import subprocess
 import time
@@ -98,15 +99,20 @@ def node_names(probe):
     return {(ns.rstrip("/") + "/" + n) if ns != "/" else "/" + n for n, ns in probe.get_node_names_and_namespaces()}
 
 
-def folder_bytes(folder):
-    """Bytes of all files below `folder`: what a working node writes (log, recordings) grows it."""
-    total = 0
-    for f in Path(folder).rglob("*"):
-        try:
-            total += f.stat().st_size
-        except OSError:
-            pass
-    return total
+# The node's status line (every status_period_s, 1 s in these tests): "t = 12.000 s, real-time factor ...".
+STATUS_T = re.compile(r"\bt = ([0-9.]+) s, real-time factor")
+
+
+def log_progress(text, running=True):
+    """What a node's log shows of its progress: the simulated time of its newest status line and
+    how many kinds of line it wrote (a line's kind: its text with the numbers left out). With
+    running=False only the kinds: a stopping node's loop must not go on; its shutdown lines say
+    what it does. A line that only repeats is no progress: a status line every second while the
+    plant stands still, a lockstep plant's warning every second that it still waits."""
+    lines = text.splitlines()
+    status = [m.group(1) for m in map(STATUS_T.search, lines) if m]
+    kinds = len({re.sub(r"[0-9][0-9.e+-]*", "#", line) for line in lines})
+    return (status[-1] if status else None, kinds) if running else kinds
 
 
 def wait_exit(proc, progress, stall_s=None):
@@ -115,8 +121,8 @@ def wait_exit(proc, progress, stall_s=None):
     if not wait_until(lambda: proc.poll() is not None, progress, stall_s=stall_s):
         proc.kill()
         proc.wait()
-        raise AssertionError(f"pid {proc.pid} made no progress for {STALL_S if stall_s is None else stall_s:.0f} s "
-                             "(or ran past MAX_WAIT_S) and was killed")
+        raise AssertionError(f"pid {proc.pid} made no progress for {STALL_S if stall_s is None else stall_s:g} s "
+                             f"(or ran past MAX_WAIT_S, {MAX_WAIT_S:g} s) and was killed")
     return proc.returncode
 
 
@@ -129,19 +135,23 @@ class NodeProcess:
     def log(self):
         return Path(self.log_path).read_text(errors="replace")
 
-    def wait(self, stall_s=None):
+    def progress(self, running=True):
+        return log_progress(self.log(), running)
+
+    def wait(self, stall_s=None, running=True):
         """The exit code once the node ends by itself (stop_after_s, a failed start); fails only when
-        neither its log nor the files of its test folder (its recordings) grew for `stall_s` s."""
+        its simulated time (status lines) and the rest of its log stood still for `stall_s` s."""
         try:
-            return wait_exit(self.proc, lambda: folder_bytes(Path(self.log_path).parent), stall_s)
+            return wait_exit(self.proc, lambda: self.progress(running), stall_s)
         except AssertionError as e:
             raise AssertionError(f"{e}:\n{self.log()[-3000:]}") from None
 
     def terminate(self):
-        """SIGTERM, then the exit code once the node has finished (its recording closed)."""
+        """SIGTERM, then the exit code once the node has finished (its recording closed); fails when
+        its log says nothing new but status lines for STALL_S (its loop went on, or it hangs)."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
-        return self.wait()
+        return self.wait(running=False)
 
 
 @pytest.fixture
@@ -264,6 +274,21 @@ def publish_until(probe, pub, make, until, progress, give_up=None, rate_hz=50.0,
         pub.publish(make())
         spin_for(probe, 1.0 / rate_hz)
     return _wait(poll, until, progress, give_up, stall_s)
+
+
+def unexplained_gaps(stamps_s, period_s, skipped_s):
+    """The gaps between consecutive wall-clock stamps that no busy machine explains: a stamp
+    repeated, backwards or short of one period; or longer gaps adding up to more than the time
+    the node counted as skipped (`skipped_steps` x step, from /diagnostics). Only a stall of the
+    node of more than 0.1 s (docs/ros_node.md: it leaves the steps out, counts them, and its
+    stamps follow the system clock on) makes a gap of more than one period; on a machine that
+    keeps up every gap is one period, exactly."""
+    gaps = [b - a for a, b in zip(stamps_s, stamps_s[1:])]
+    odd = [g for g in gaps if g < period_s - 1e-6]
+    long = [g for g in gaps if g > period_s + 1e-6]
+    if sum(g - period_s for g in long) > skipped_s + 1e-6:
+        odd += long
+    return odd
 
 
 def loop_status(diagnostics):

@@ -12,7 +12,8 @@ import struct
 import time
 from pathlib import Path
 
-from conftest import STALL_S, call, counted, header, matched, publish_until, reliable, spin_for, spin_until, stamp_s
+from conftest import (STALL_S, call, counted, header, loop_status, matched, publish_until, reliable, spin_for, spin_until,
+                      stamp_s, unexplained_gaps)
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import ActuatorForce, State
@@ -176,9 +177,12 @@ def test_3_a_huge_force_is_saturated_time_runs_on_and_no_burst_follows(ros, star
         pub.publish(ActuatorForce(header=header(ros), front=100.0, rear=100.0))
         assert spin_until(ros, lambda: span(s.msgs[n0:]) >= 2.0, lambda: len(s.msgs)), "the States stopped"
         got, sent = s.msgs[n0:], s.sent_ns[n0:]
-        # Time runs on: every State once, 10 ms apart.
-        steps = {round((stamp_s(b.header.stamp) - stamp_s(a.header.stamp)) * 1e3) for a, b in zip(got, got[1:])}
-        assert steps == {10}, sorted(steps)
+        # Time runs on: every State once, 10 ms apart (but for time the node counted as skipped).
+        n = len(d.msgs)
+        assert d.wait(n + 1)
+        skipped_s = int(loop_status(d)["skipped_steps"]) * 1e-3
+        stamps = [stamp_s(m.header.stamp) for m in got]
+        assert not unexplained_gaps(stamps, 0.01, skipped_s), (unexplained_gaps(stamps, 0.01, skipped_s), skipped_s)
         # No burst: in any 100 ms of the node's time it wrote at most 100 ms of States plus one
         # late tick's catch-up (at most 0.1 s: 10 more). A busy machine makes it write later,
         # never more at once.
@@ -217,10 +221,11 @@ def test_4_megabyte_strings_are_refused_with_memory_and_log_bounded(ros, start_n
 
     def flood(sets):
         """`sets` sets of a 1 MiB road.file, 20 outstanding at a time; their reasons. Ends when
-        every set is answered, or when no answer came for 20 s (a request lost for good)."""
+        every set is answered, or when no answer came for a third of STALL_S (20 s: what is
+        still outstanding then was lost for good, and lost requests do not come back)."""
         reasons, pending, sent = [], [], 0
         answered = time.monotonic()
-        while (sent < sets or pending) and time.monotonic() - answered < 20.0:
+        while (sent < sets or pending) and time.monotonic() - answered < STALL_S / 3:
             while sent < sets and len(pending) < 20:
                 pending.append(client.call_async(SetParameters.Request(parameters=[strp("road.file", huge)])))
                 sent += 1

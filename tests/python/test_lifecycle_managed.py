@@ -5,7 +5,7 @@
 
 import time
 
-from conftest import call, spin_for, stamp_s
+from conftest import call, spin_for
 from _recording import mcap_messages
 
 
@@ -28,13 +28,13 @@ def _available(ros):
 
 
 def _quiet(ros, collectors, seconds=1.3):
-    """Nothing on any of `collectors` stamped after now, over `seconds` of spinning. Judged by
-    the stamps (the node's wall-clock time of publishing), not by arrival: on a busy machine what
-    was sent before a transition may arrive well after it."""
-    since = time.time() + 0.01   # (a State may be stamped up to one period ahead: early step on input)
+    """Nothing on any of `collectors` written after now, over `seconds` of spinning. Judged by
+    when the node wrote it (the DDS source timestamp, system clock), not by arrival: on a busy
+    machine what was sent before a transition may arrive well after it. (Not by header stamps:
+    while the plant stands still they stay at its simulated time.)"""
+    since_ns = time.time_ns()
     spin_for(ros, seconds)
-    late = [m for c in collectors for m in c.msgs if stamp_s(m.header.stamp) > since]
-    return not late
+    return not [t for c in collectors for t in c.sent_ns if t > since_ns]
 
 
 def test_transitions_and_nothing_published_unless_active(ros, start_node, collect, tmp_path):

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT, call, folder_bytes, wait_exit
+from conftest import ROOT, call, wait_exit
 from _recording import half_car
 
 PERIODS = 1000
@@ -42,9 +42,10 @@ def lockstep_run(start_node, tmp_path, name, hog=False):
     try:
         out = tmp_path / f"{name}.json"
         # The controller ends once it has every State; the node once its last period is done.
-        # Both are waited for while the node's log or recording grows (a slow run is no failure).
+        # Both are waited for while the plant's simulated time moves (its status lines): a slow
+        # run is no failure, a stuck one is.
         ctl = subprocess.Popen([PY, str(SKYHOOK), str(out), str(PERIODS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        rc = wait_exit(ctl, lambda: folder_bytes(tmp_path))
+        rc = wait_exit(ctl, node.progress)
         assert rc == 0, ctl.stderr.read()
         assert node.wait() == 0, node.log()
     finally:

@@ -78,7 +78,8 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
         assert last.front_actuator_force == f and last.rear_actuator_force == f
         # The Metrics of the same instant (both go out at every publish_rate_hz instant).
         at = lambda: [x for x in m.msgs if x.header.stamp == last.header.stamp]
-        assert spin_until(ros, at, lambda: len(m.msgs), lambda: stamp_s(m.msgs[-1].header.stamp) > stamp_s(last.header.stamp)), \
+        assert spin_until(ros, at, lambda: len(m.msgs),
+                          lambda: m.msgs and stamp_s(m.msgs[-1].header.stamp) > stamp_s(last.header.stamp)), \
             "no Metrics at the State's stamp"
         mm = at()[0]
         for axle, defl in (("front", mm.front_suspension_deflection), ("rear", mm.rear_suspension_deflection)):

@@ -1,7 +1,7 @@
 """The node on the graph: metrics and state at the configured rate with plausible values,
 namespaces and remaps, sim time with /clock."""
 
-from conftest import spin_until, stamp_s, node_names
+from conftest import loop_status, node_names, spin_until, stamp_s, unexplained_gaps
 from half_car_msgs.msg import Metrics, State
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
@@ -10,13 +10,17 @@ from diagnostic_msgs.msg import DiagnosticArray
 def test_metrics_arrive_at_publish_rate_with_plausible_values(ros, start_node, collect):
     start_node("-p", "publish_rate_hz:=50.0")
     m = collect(Metrics, "/half_car/metrics", depth=500)
+    d = collect(DiagnosticArray, "/diagnostics")
     assert m.wait(1), "no metrics"
     m.clear()
     assert m.wait(150), "the metrics stopped"
-    # Configured rate, exactly: consecutive stamps 1/50 s apart, none missing (reliable).
+    # Configured rate, exactly: consecutive stamps 1/50 s apart, none missing (reliable), but for
+    # time the node counted as skipped (a stall of over 0.1 s on a busy machine).
+    n = len(d.msgs)
+    assert d.wait(n + 1)
+    skipped_s = int(loop_status(d)["skipped_steps"]) * 1e-3
     stamps = [stamp_s(x.header.stamp) for x in m.msgs]
-    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-    assert all(abs(g - 0.02) < 1e-6 for g in gaps), sorted(gaps)[-3:]
+    assert not unexplained_gaps(stamps, 0.02, skipped_s), (unexplained_gaps(stamps, 0.02, skipped_s), skipped_s)
     # And on the wall clock (wall-clock mode): stamps are the system clock's time of the step, so
     # none is ahead of when the probe received it (a plant running faster than the clock would
     # be; an early step on input is at most one 1 ms period ahead). How far behind depends on
@@ -65,17 +69,22 @@ def test_sim_time_publishes_clock(ros, start_node, collect):
     start_node("-p", "sim_time:=true", "-p", "real_time_factor:=5.0", "-p", "publish_rate_hz:=100.0")
     c = collect(Clock, "/clock", depth=1000)
     m = collect(Metrics, "/half_car/metrics", depth=1000)
-    assert c.wait(500) and m.wait(50)
+    d = collect(DiagnosticArray, "/diagnostics")
+    assert c.wait(500) and m.wait(50) and d.wait(5)
     clocks = [stamp_s(x.clock) for x in c.msgs]
     # Sim time starts at 0 and advances by 1/publish_rate per message, like the metrics stamps.
     assert clocks[0] < 10.0 and all(abs((b - a) - 0.01) < 1e-6 for a, b in zip(clocks, clocks[1:]))
     assert stamp_s(m.msgs[0].header.stamp) < 10.0
-    # Paced at 5x: simulated seconds per wall second, on the times the node wrote them (the DDS
-    # source timestamps; the probe's receive times bunch up on a busy machine). Never faster
-    # than 5x (the pace); well above 1x (paced, not on the wall clock); a busy machine can make
-    # it a little slower, so the lower bound is loose.
-    rate = (clocks[-1] - clocks[0]) / ((c.sent_ns[-1] - c.sent_ns[0]) * 1e-9)
-    assert 2.5 < rate < 5.25, rate
+    # Paced at 5x, judged on the node's own /diagnostics (one a wall second) and the times it
+    # wrote them (DDS source timestamps): simulated time, plus the steps it left out when a busy
+    # machine held it back more than 0.1 s (skipped_steps, 1 ms each), per wall second. Within
+    # a few catch-ups (0.1 simulated s each) over the 3 wall s between the second and the fifth.
+    def paced_s(k):
+        (status,) = [x for x in d.msgs[k].status if x.name.endswith("plant loop")]
+        kv = {v.key: v.value for v in status.values}
+        return float(kv["sim_time_s"]) + int(kv["skipped_steps"]) * 1e-3
+    rate = (paced_s(4) - paced_s(1)) / ((d.sent_ns[4] - d.sent_ns[1]) * 1e-9)
+    assert 4.75 < rate < 5.25, rate
 
 
 def test_status_line_goes_to_rosout(ros, start_node, collect):

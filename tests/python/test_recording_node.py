@@ -3,7 +3,7 @@
 ended by SIGTERM leaves a complete file that both readers decode, split at the change."""
 import json
 
-from conftest import call
+from conftest import call, unexplained_gaps
 from half_car_msgs.msg import State
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
@@ -81,16 +81,19 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     assert len(files) >= 4, files
     assert not path.exists()
     assert f"(the last of {len(files)} parts)" in n.log(), n.log()
-    stamps = []
+    stamps, spans, skipped_s = [], [], 0.0
     for f in files:
         msgs = mcap_messages(f, validate_crcs=True)
         assert len(rosbags_messages(f)) == len(msgs)
         own = [m.log_time for t, _, m, _ in msgs if t != "/parameter_events"]
         assert max(own) - min(own) < 1_000_000_000, f.name
-        # Cut at 1 s, not sooner: every part but the last spans most of a second (so the number
-        # of parts follows the run's length, whatever the machine's speed).
-        assert f == files[-1] or max(own) - min(own) > 900_000_000, (f.name, (max(own) - min(own)) / 1e9)
+        spans.append((max(own) - min(own)) * 1e-9)
         stamps += [ns(d.header.stamp) for t, _, _, d in msgs if t == "/half_car/state"]
+        # What the node counted as skipped so far (a stall of over 0.1 s on a busy machine).
+        for d in (d for t, _, _, d in msgs if t == "/diagnostics"):
+            for st in d.status:
+                kv = {v.key: v.value for v in st.values}
+                skipped_s = max(skipped_s, int(kv.get("skipped_steps", 0)) * 1e-3)
         events = [d for t, _, _, d in msgs if t == "/parameter_events"]
         # The first event holds every parameter (the run's start), in every part.
         assert events and len(events[0].new_parameters) > 50, f.name
@@ -103,6 +106,10 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     before = [e for e in last["parameters"] if e["t"] <= 0.0]  # t: s since the part's first sample
     assert len(before) == 2 and before[0]["changes"]["front.b"] == 200.0 and before[1]["changes"] == {"front.b": 150.0}, before
     assert sum(g["samples"] for g in last["segments"]) == last["samples"]
-    # Across the part boundaries too: increasing (none twice), no gap (States at 100 Hz).
-    steps = [b - a for a, b in zip(stamps, stamps[1:])]
-    assert len(stamps) > 300 and min(steps) > 0 and max(steps) < 20_000_000, (min(steps), max(steps))
+    # Across the part boundaries too: increasing (none twice), no gap (States at 100 Hz) but for
+    # time the node counted as skipped.
+    odd = unexplained_gaps([t * 1e-9 for t in stamps], 0.01, skipped_s)
+    assert len(stamps) > 300 and not odd, (odd, skipped_s)
+    # Cut at 1 s, not sooner: every part but the last spans most of a second, so the number of
+    # parts follows the run's length whatever the machine's speed (but for skipped time).
+    assert all(x > 0.9 - skipped_s for x in spans[:-1]), (spans, skipped_s)

@@ -8,7 +8,7 @@ otherwise go out before anyone listened (skipped, not failed: no reader, no writ
 
 import json
 
-from conftest import call, spin_for, spin_until, stamp_s
+from conftest import call, spin_until, stamp_s
 
 SIM_S = 20.0
 PUBLISH_HZ = 100.0  # the default publish_rate_hz
@@ -19,6 +19,11 @@ def _change(ros, label):
     req = ChangeState.Request()
     req.transition.label = label
     return call(ros, ChangeState, "/half_car/change_state", req).success
+
+
+def _state(ros):
+    from lifecycle_msgs.srv import GetState
+    return call(ros, GetState, "/half_car/get_state", GetState.Request()).current_state.label
 
 
 def _summary(log):
@@ -39,10 +44,13 @@ def test_every_state_arrives_at_real_time_factor_0(ros, start_node, tmp_path):
                                   QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL))
     try:
         assert _change(ros, "configure")
-        # Matched both ways: the probe sees the node's writer; a second more lets the node's
-        # graph watcher see the probe's reader (its SEDP announcement goes out at the same time).
+        # Matched both ways before the first step. The probe sees the node's writer. The node has
+        # seen the probe's reader once it answers a service call made after the reader was
+        # made: its reply waits until the node matched the client's reply reader, and the
+        # probe announces its readers in order on one reliable discovery writer, the State
+        # reader first. (No wall-clock pause: a busy machine may take longer than any.)
         assert spin_until(ros, lambda: sub.get_publisher_count() > 0), "the State writer never matched"
-        spin_for(ros, 1.0)
+        assert _state(ros) == "inactive"
         assert _change(ros, "activate")
         expected = round(SIM_S * PUBLISH_HZ)
         spin_until(ros, lambda: len(stamps) >= expected or node.proc.poll() is not None, lambda: len(stamps))
