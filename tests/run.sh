@@ -44,15 +44,18 @@ done
 
 # A signal to this script reaches the phase that runs (each runs in its own session, so a
 # terminal's Ctrl-C comes here first): cargo's whole process group, or tests/netns.sh, which
-# stops every process of the namespace and waits for them (a node closes its recording).
+# stops every process of the namespace and waits for them (a node closes its recording). A
+# phase whose script is gone, even by SIGKILL, gets a SIGTERM of its own (parent-death signal).
 child=""
 stopped=""
 forward() { stopped=$1; [ -z "$child" ] || kill -TERM -- "-$child" 2>/dev/null || true; }
 trap 'forward 130' INT
 trap 'forward 143' TERM
 phase() {   # run "$@" as a phase; its exit status (or this script's, if it was stopped)
-  setsid -w "$@" &
+  [ -z "$stopped" ] || exit "$stopped"
+  setsid -w setpriv --pdeathsig TERM "$@" &
   child=$!
+  [ -z "$stopped" ] || kill -TERM -- "-$child" 2>/dev/null || true   # (a signal before $child was known)
   local rc=0
   while :; do
     wait "$child" && rc=0 || rc=$?
@@ -77,7 +80,7 @@ fi
 hogs=()
 stop_hogs() {   # keeps the tests' exit status (the killed loops' 143 must not replace it)
   local rc=$?
-  [ ${#hogs[@]} -eq 0 ] || { kill "${hogs[@]}" 2>/dev/null; wait "${hogs[@]}" 2>/dev/null || true; }
+  [ ${#hogs[@]} -eq 0 ] || { kill "${hogs[@]}" 2>/dev/null || true; wait "${hogs[@]}" 2>/dev/null || true; }
   exit "$rc"
 }
 trap stop_hogs EXIT

@@ -115,14 +115,26 @@ def log_progress(text, running=True):
     return (status[-1] if status else None, kinds) if running else kinds
 
 
-def wait_exit(proc, progress, stall_s=None):
-    """`proc`'s exit code once it ends; fails (killing it) only when `progress()` has not changed
-    for `stall_s` seconds (STALL_S by default): a run that is slow is waited for, one that hangs is not."""
-    if not wait_until(lambda: proc.poll() is not None, progress, stall_s=stall_s):
+def cpu_ticks(pid):
+    """CPU time a process has used so far (clock ticks; 0 once it is gone): progress while it
+    works toward something that shows nowhere else yet."""
+    try:
+        return sum(map(int, Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[11:13]))
+    except OSError:
+        return 0
+
+
+def wait_exit(proc, progress, give_up=None, stall_s=None):
+    """`proc`'s exit code once it ends; fails (killing it) when `progress()` has not changed for
+    `stall_s` seconds (STALL_S by default), or once `give_up()` holds: a run that is slow is
+    waited for, one that hangs or runs on is not."""
+    stall_s = STALL_S if stall_s is None else stall_s
+    if not wait_until(lambda: proc.poll() is not None, progress, give_up, stall_s):
+        why = "ran past its bound" if give_up is not None and give_up() else \
+            f"made no progress for {stall_s:g} s (or ran past MAX_WAIT_S, {MAX_WAIT_S:g} s)"
         proc.kill()
         proc.wait()
-        raise AssertionError(f"pid {proc.pid} made no progress for {STALL_S if stall_s is None else stall_s:g} s "
-                             f"(or ran past MAX_WAIT_S, {MAX_WAIT_S:g} s) and was killed")
+        raise AssertionError(f"pid {proc.pid} {why} and was killed")
     return proc.returncode
 
 
@@ -138,11 +150,17 @@ class NodeProcess:
     def progress(self, running=True):
         return log_progress(self.log(), running)
 
-    def wait(self, stall_s=None, running=True):
-        """The exit code once the node ends by itself (stop_after_s, a failed start); fails only when
-        its simulated time (status lines) and the rest of its log stood still for `stall_s` s."""
+    def wait(self, stall_s=None, running=True, stop_after_s=None):
+        """The exit code once the node ends by itself; fails when its simulated time (status lines)
+        and the rest of its log stood still for `stall_s` s (STALL_S), or, for a run given
+        `stop_after_s`, once its status lines show it ran 2 simulated s past that. running=False
+        for a node that must end without running on (after a signal, or refusing to start)."""
+        def ran_past():
+            t = self.progress()[0]
+            return t is not None and float(t) > stop_after_s + 2.0
         try:
-            return wait_exit(self.proc, lambda: self.progress(running), stall_s)
+            return wait_exit(self.proc, lambda: self.progress(running), ran_past if stop_after_s is not None else None,
+                             stall_s)
         except AssertionError as e:
             raise AssertionError(f"{e}:\n{self.log()[-3000:]}") from None
 
@@ -276,19 +294,29 @@ def publish_until(probe, pub, make, until, progress, give_up=None, rate_hz=50.0,
     return _wait(poll, until, progress, give_up, stall_s)
 
 
-def unexplained_gaps(stamps_s, period_s, skipped_s):
+def unexplained_gaps(stamps_s, period_s, skipped_s, step_s=1e-3):
     """The gaps between consecutive wall-clock stamps that no busy machine explains: a stamp
-    repeated, backwards or short of one period; or longer gaps adding up to more than the time
-    the node counted as skipped (`skipped_steps` x step, from /diagnostics). Only a stall of the
-    node of more than 0.1 s (docs/ros_node.md: it leaves the steps out, counts them, and its
-    stamps follow the system clock on) makes a gap of more than one period; on a machine that
-    keeps up every gap is one period, exactly."""
+    repeated, backwards or short of one period; a longer gap that is no stall (the node leaves
+    steps out only when more than 0.1 s behind); or longer gaps that add up to more than the time
+    the node counted as skipped meanwhile (`skipped_s`: the growth of `skipped_steps` x step over
+    the stamps' window, from /diagnostics). After such a stall the node re-bases its pace at that
+    tick, so a gap exceeds the skipped steps by less than one step (plus 0.1 ms of following the
+    system clock; docs/ros_node.md). On a machine that keeps up every gap is one period, exactly."""
     gaps = [b - a for a, b in zip(stamps_s, stamps_s[1:])]
     odd = [g for g in gaps if g < period_s - 1e-6]
     long = [g for g in gaps if g > period_s + 1e-6]
-    if sum(g - period_s for g in long) > skipped_s + 1e-6:
+    odd += [g for g in long if g - period_s < 0.1 - step_s]
+    if sum(g - period_s for g in long) > skipped_s + len(long) * (step_s + 1e-4) + 1e-6:
         odd += long
     return odd
+
+
+def skipped_s(diagnostics, k):
+    """Steps the node counted as skipped by its k-th /diagnostics in a Collector, as time (1 ms steps)."""
+    for s in diagnostics.msgs[k].status:
+        if s.name.endswith("plant loop"):
+            return int({v.key: v.value for v in s.values}["skipped_steps"]) * 1e-3
+    raise AssertionError("no plant loop status")
 
 
 def loop_status(diagnostics):

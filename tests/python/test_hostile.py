@@ -25,11 +25,6 @@ MAX_FORCE = 10_000.0
 LOAD_TIMEOUT_S = 10.0
 
 
-def set_atomic(ros, *params, timeout=None):
-    return call(ros, SetParametersAtomically, f"{N}/set_parameters_atomically",
-                SetParametersAtomically.Request(parameters=list(params)), timeout=timeout).result
-
-
 def deep_client(ros, srv_type, name):
     """A client that keeps 1024 replies: rclpy's default keeps 10 and, in a burst, drops the
     replies it has not taken yet (15 of 1000 arrived from this node, 841 from an rclpy
@@ -130,15 +125,25 @@ def test_2_a_fifo_a_device_and_corrupt_recordings_are_refused_in_time_and_the_no
     (root / "size_1e8.mcap").write_bytes(with_chunk_uncompressed_size(good, 100_000_000))
     n = start_node(cwd=root)
     rss0 = rss_kib(n.proc.pid)
+    import rclpy
+    client = deep_client(ros, SetParametersAtomically, f"{N}/set_parameters_atomically")
+    assert client.wait_for_service(timeout_sec=STALL_S)
     for name in ("road.csv", "zero.csv", "garbage_size.mcap", "size_1e8.mcap"):
+        # Timed from the request on a client already matched (no discovery in the figure): the
+        # node's bound is its load timeout, plus at most 5 s holding the reply until the
+        # client's reply reader matched (src/ros/service.rs).
         t0 = time.monotonic()
-        r = set_atomic(ros, strp("road.source", "file"), strp("road.file", str(root / name)), timeout=LOAD_TIMEOUT_S + 20)
+        f = client.call_async(SetParametersAtomically.Request(parameters=[strp("road.source", "file"),
+                                                                          strp("road.file", str(root / name))]))
+        assert spin_until(ros, f.done, stall_s=LOAD_TIMEOUT_S + 5 + STALL_S), f"{name}: no answer"
         took = time.monotonic() - t0
+        r = f.result().result
         assert not r.successful, name
-        assert took < LOAD_TIMEOUT_S + 5, f"{name}: answered after {took:.1f} s"
+        assert took < LOAD_TIMEOUT_S + 5 + 5, f"{name}: answered after {took:.1f} s"
         assert n.proc.poll() is None, f"{name}: the node died:\n{n.log()[-3000:]}"
         # The parameter services still answer, and nothing changed.
         assert get(ros, "road.source")["road.source"] == "iso8608", name
+    ros.destroy_client(client)
     assert rss_kib(n.proc.pid) - rss0 < 100 * 1024, "RSS grew by more than 100 MiB"
     # SIGTERM still stops it, with a complete recording (CRCs checked by an independent reader).
     assert n.terminate() == 0

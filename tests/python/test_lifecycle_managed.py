@@ -5,7 +5,7 @@
 
 import time
 
-from conftest import call, spin_for
+from conftest import call, spin_for, wait_until
 from _recording import mcap_messages
 
 
@@ -85,12 +85,13 @@ def test_transitions_and_nothing_published_unless_active(ros, start_node, collec
     assert _change(ros, "shutdown") and _state(ros) == "finalized"
     assert _available(ros) == []
 
-    spin_for(ros, 0.5)
-    got = [(e.start_state.label, e.goal_state.label) for e in events.msgs]
     want = [("unconfigured", "configuring"), ("configuring", "inactive"), ("inactive", "activating"), ("activating", "active"),
             ("active", "deactivating"), ("deactivating", "inactive"), ("inactive", "activating"), ("activating", "active"),
             ("active", "deactivating"), ("deactivating", "inactive"), ("inactive", "cleaningup"), ("cleaningup", "unconfigured"),
             ("unconfigured", "shuttingdown"), ("shuttingdown", "finalized")]
+    assert events.wait(len(want)), f"{len(events.msgs)} of {len(want)} transition events"
+    spin_for(ros, 0.3)   # (one too many would show here)
+    got = [(e.start_state.label, e.goal_state.label) for e in events.msgs]
     assert got == want
     assert node.terminate() == 0, node.log()
 
@@ -102,6 +103,7 @@ def test_configure_fails_with_the_reason_and_stays_unconfigured(ros, start_node,
     node = start_node("-p", "lifecycle:=true", "-p", f"record.path:={taken}")
     assert not _change(ros, "configure")
     assert _state(ros) == "unconfigured"
-    spin_for(ros, 0.3)
-    assert "configure failed" in node.log() and "taken.mcap" in node.log(), node.log()
+    # The log line comes through the node's log channel: waited for, while the log grows.
+    assert wait_until(lambda: "configure failed" in node.log(), lambda: len(node.log())), node.log()
+    assert "taken.mcap" in node.log(), node.log()
     assert taken.read_bytes() == b"not mine"

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT, call, wait_exit
+from conftest import ROOT, call, cpu_ticks, wait_exit
 from _recording import half_car
 
 PERIODS = 1000
@@ -42,12 +42,15 @@ def lockstep_run(start_node, tmp_path, name, hog=False):
     try:
         out = tmp_path / f"{name}.json"
         # The controller ends once it has every State; the node once its last period is done.
-        # Both are waited for while the plant's simulated time moves (its status lines): a slow
-        # run is no failure, a stuck one is.
-        ctl = subprocess.Popen([PY, str(SKYHOOK), str(out), str(PERIODS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        rc = wait_exit(ctl, node.progress)
-        assert rc == 0, ctl.stderr.read()
-        assert node.wait() == 0, node.log()
+        # Both are waited for while the plant's simulated time moves (its status lines) or the
+        # controller works (its CPU time: rclpy's start on a busy machine): a slow run is no
+        # failure, a stuck one is.
+        ctl_log = tmp_path / f"{name}_controller.log"
+        with open(ctl_log, "w") as log:
+            ctl = subprocess.Popen([PY, str(SKYHOOK), str(out), str(PERIODS)], stdout=log, stderr=subprocess.STDOUT)
+            rc = wait_exit(ctl, lambda: (node.progress(), cpu_ticks(ctl.pid)))
+        assert rc == 0, ctl_log.read_text()
+        assert node.wait(stop_after_s=PERIODS * 0.001) == 0, node.log()
     finally:
         for h in hogs:
             h.kill()

@@ -11,8 +11,10 @@ from test_node_params import get
 def test_road_on_topic_drives_the_plant(road_topic_plant):
     plant = road_topic_plant()
     s = plant.states
-    # A 5 cm step under both wheels (rear given), held for 4 simulated seconds. Static truth:
-    # the whole car rises 5 cm (all springs back at their static length).
+    # A 5 cm step under both wheels (rear given), held for 4 simulated seconds: 400 States at
+    # 100 Hz (counted, not read off the stamps: in wall-clock mode a stall of the node moves its
+    # stamps on, not its simulated time). Static truth: the whole car rises 5 cm (all springs
+    # back at their static length).
     sent = [0]
 
     def sample():
@@ -20,8 +22,7 @@ def test_road_on_topic_drives_the_plant(road_topic_plant):
         return plant.sample(0.05, 0.05)
 
     def settled():
-        on = [m for m in s.msgs if m.front_road_z == 0.05]
-        return on and stamp_s(on[-1].header.stamp) - stamp_s(on[0].header.stamp) >= 4.0
+        return sum(m.front_road_z == 0.05 for m in s.msgs) >= 400
     assert publish_until(plant.probe, plant.pub, sample, settled, lambda: len(s.msgs), lambda: len(s.msgs) > 2000), \
         "the road step was not held for 4 simulated s within 2000 States"
     last = s.msgs[-1]
@@ -64,13 +65,14 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
             return sent[-1]
 
         def held_s():
-            """Simulated time over which the newest States have all carried the force."""
+            """Simulated time over which the newest States have all carried the force (counted
+            at 100 Hz: in wall-clock mode a stall moves the stamps on, not the plant)."""
             run = 0
             for x in reversed(s.msgs):
                 if x.front_actuator_force != f:
                     break
                 run += 1
-            return stamp_s(s.msgs[-1].header.stamp) - stamp_s(s.msgs[-run].header.stamp) if run > 1 else 0.0
+            return run * 0.01
         # Held for 4 simulated seconds: the body mode (about 1.3 Hz, damping ratio about 0.2) has settled.
         assert publish_until(ros, pub, command, lambda: held_s() >= 4.0, lambda: len(s.msgs), lambda: len(s.msgs) > 2000), \
             "the force was not held for 4 simulated s within 2000 States"
@@ -141,6 +143,5 @@ def test_road_file_switch_at_run_time(ros, start_node, collect, tmp_path):
     n0 = len(s.msgs)
     assert spin_until(ros, lambda: s.msgs and s.msgs[-1].front_road_z == 0.03, lambda: len(s.msgs),
                       lambda: len(s.msgs) > n0 + 1000), "the file's road did not apply within 1000 States"
-    t_on = stamp_s(s.msgs[-1].header.stamp)
-    assert spin_until(ros, lambda: stamp_s(s.msgs[-1].header.stamp) >= t_on + 3.0, lambda: len(s.msgs))
+    assert s.wait(len(s.msgs) + 300), "the States stopped"   # 3 simulated s at 100 Hz
     assert abs(s.msgs[-1].body_z - 0.03) < 1.5e-3, s.msgs[-1].body_z

@@ -12,7 +12,7 @@ def _leave(ros, start_node, sig):
     n = start_node()
     t0 = time.monotonic()
     n.proc.send_signal(sig)
-    assert n.wait() == 0, n.log()
+    assert n.wait(running=False) == 0, n.log()
     # Without dropping the node it would linger ~50 s (DDS lease); the bench measures the
     # exact time, this checks it is gone well before the lease could expire.
     gone = spin_until(ros, lambda: "/half_car" not in node_names(ros), stall_s=30.0)

@@ -89,7 +89,9 @@ def test_bad_sets_are_refused_with_reason_and_change_nothing(ros, start_node):
 def test_good_sets_apply_and_are_announced(ros, start_node, collect):
     start_node()
     ev = collect(ParameterEvent, "/parameter_events", depth=100)
-    assert spin_until(ros, lambda: ev.sub.get_publisher_count() > 0), "no /parameter_events writer matched"
+    # The node's own writer (the probe, an rclpy node, has one of its own).
+    assert spin_until(ros, lambda: any(i.node_name == "half_car" for i in ros.get_publishers_info_by_topic("/parameter_events"))), \
+        "the node's /parameter_events writer never showed"
     (r,) = set_each(ros, dbl("front.b", 150.0))
     assert r.successful, r.reason
     assert get(ros, "front.b")["front.b"] == 150.0

@@ -25,7 +25,7 @@ def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
     n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
                    "-p", "stop_after_s:=4.0", "-p", "road.seed:=5", "-p", "absorber:=ines",
                    "-p", f"record.path:={path}", wait=False)
-    assert n.wait() == 0, n.log()
+    assert n.wait(stop_after_s=4.0) == 0, n.log()
     assert "recorded" in n.log() and "0 dropped" in n.log()
     for window, sim_args in [((), ("--warmup", "0")), (("--from", "1", "--to", "4"), ("--warmup", "1"))]:
         a = json.loads(half_car("analyze", path, "--json", *window).stdout)

@@ -32,6 +32,7 @@ def flushed(out, states):
     def count():
         return sum(1 for t, *_ in mcap_stream_messages(io.BytesIO(out.read_bytes()), decode=False)[0] if t == "/state")
     assert wait_until(lambda: count() >= states, lambda: out.stat().st_size), f"{count()} States flushed, then no growth"
+    return count()
 
 
 def test_sigterm_finishes_a_complete_crc_valid_file(tmp_path):
@@ -57,7 +58,7 @@ def test_sigterm_finishes_a_complete_crc_valid_file(tmp_path):
 def test_sigkill_keeps_every_flushed_message_intact(tmp_path):
     out = tmp_path / "kill.mcap"
     p = start(out)
-    flushed(out, 2000)
+    seen = flushed(out, 2000)
     killed_at = time.time_ns()
     p.kill()
     p.wait(timeout=STALL_S)
@@ -65,7 +66,7 @@ def test_sigkill_keeps_every_flushed_message_intact(tmp_path):
     msgs, err = mcap_stream_messages(out)
     assert err is not None  # no summary: the file was cut
     states = [(m, d) for t, _, m, d in msgs if t == "/state"]
-    assert len(states) > 1000
+    assert len(states) >= seen, f"{seen} States had been flushed before the kill; {len(states)} read back"
     # What was flushed is intact and gapless from the start.
     assert [ns(d.header.stamp) for _, d in states] == [k * DT_NS for k in range(1, len(states) + 1)]
     print(f"SIGKILL lost the last {(killed_at - states[-1][0].log_time) / 1e9:.3f} s")

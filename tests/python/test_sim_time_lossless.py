@@ -54,7 +54,7 @@ def test_every_state_arrives_at_real_time_factor_0(ros, start_node, tmp_path):
         assert _change(ros, "activate")
         expected = round(SIM_S * PUBLISH_HZ)
         spin_until(ros, lambda: len(stamps) >= expected or node.proc.poll() is not None, lambda: len(stamps))
-        assert node.wait() == 0, node.log()
+        assert node.wait(stop_after_s=SIM_S) == 0, node.log()
         # Anything still in flight (the node's writers linger to repair what a reader missed).
         spin_until(ros, lambda: len(stamps) >= expected, lambda: len(stamps), stall_s=5.0)
     finally:

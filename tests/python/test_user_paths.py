@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, loop_status, spin_for, spin_until, wait_exit, wait_until
+from conftest import ROOT, log_progress, loop_status, spin_for, spin_until, wait_exit, wait_until
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import RoadProfile
@@ -91,7 +91,7 @@ class Script:
         else:   # Ctrl-C in a terminal: SIGINT to every process of the foreground group
             os.killpg(self.proc.pid, signal.SIGINT)
         try:
-            return wait_exit(self.proc, self.progress)
+            return wait_exit(self.proc, lambda: log_progress(self.output(), running=False))
         except AssertionError:
             os.killpg(self.proc.pid, signal.SIGKILL)
             raise AssertionError(f"the script stopped making progress after {how}:\n{self.output()}")
@@ -217,7 +217,7 @@ def test_a_second_node_on_one_record_path_refuses_and_the_first_file_survives(ro
     first = start_node("-p", f"record.path:={path}")
     assert spin_until(ros, path.exists), "the first node made no recording"
     second = start_node("-r", "__node:=second", "-p", f"record.path:={path}", fqn="/second", wait=False)
-    rc = second.wait()
+    rc = second.wait(running=False)
     assert rc != 0, second.log()
     assert str(path) in second.log() and "exists" in second.log(), second.log()
     spin_for(ros, 1.0)
