@@ -12,7 +12,7 @@ import struct
 import time
 from pathlib import Path
 
-from conftest import (STALL_S, call, counted, header, loop_status, matched, publish_until, reliable, spin_for, spin_until,
+from conftest import (STALL_S, call, counted, header, matched, publish_until, reliable, skipped_s, spin_for, spin_until,
                       stamp_s, unexplained_gaps)
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
@@ -125,7 +125,6 @@ def test_2_a_fifo_a_device_and_corrupt_recordings_are_refused_in_time_and_the_no
     (root / "size_1e8.mcap").write_bytes(with_chunk_uncompressed_size(good, 100_000_000))
     n = start_node(cwd=root)
     rss0 = rss_kib(n.proc.pid)
-    import rclpy
     client = deep_client(ros, SetParametersAtomically, f"{N}/set_parameters_atomically")
     assert client.wait_for_service(timeout_sec=STALL_S)
     for name in ("road.csv", "zero.csv", "garbage_size.mcap", "size_1e8.mcap"):
@@ -178,16 +177,16 @@ def test_3_a_huge_force_is_saturated_time_runs_on_and_no_burst_follows(ros, star
         # backlog at once does not look like a burst) over the next 2 simulated s.
         spin_for(ros, 0.5)
         n0 = len(s.msgs)
+        skipped0 = skipped_s(d, -1)
         t0 = time.time_ns()
         pub.publish(ActuatorForce(header=header(ros), front=100.0, rear=100.0))
         assert spin_until(ros, lambda: span(s.msgs[n0:]) >= 2.0, lambda: len(s.msgs)), "the States stopped"
         got, sent = s.msgs[n0:], s.sent_ns[n0:]
         # Time runs on: every State once, 10 ms apart (but for time the node counted as skipped).
-        n = len(d.msgs)
-        assert d.wait(n + 1)
-        skipped_s = int(loop_status(d)["skipped_steps"]) * 1e-3
+        assert d.wait(len(d.msgs) + 1)
+        skipped = skipped_s(d, -1) - skipped0
         stamps = [stamp_s(m.header.stamp) for m in got]
-        assert not unexplained_gaps(stamps, 0.01, skipped_s), (unexplained_gaps(stamps, 0.01, skipped_s), skipped_s)
+        assert not unexplained_gaps(stamps, 0.01, skipped), (unexplained_gaps(stamps, 0.01, skipped), skipped)
         # No burst: in any 100 ms of the node's time it wrote at most 100 ms of States plus one
         # late tick's catch-up (at most 0.1 s: 10 more). A busy machine makes it write later,
         # never more at once.
@@ -269,7 +268,6 @@ def test_4_megabyte_strings_are_refused_with_memory_and_log_bounded(ros, start_n
 def test_6_a_burst_of_a_thousand_sets_is_answered_whole(ros, start_node):
     n = start_node()
     import re
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
     # A client that keeps every reply until it is taken: with rclpy's default (keep last 10)
     # the client itself drops the replies it has not taken yet (10 of 1000 arrived although
@@ -313,7 +311,6 @@ def test_6_a_burst_of_a_thousand_sets_is_answered_whole(ros, start_node):
 
 def test_6_large_replies_are_answered_or_refused_and_the_client_is_served_after(ros, start_node):
     start_node()
-    import rclpy
     client = deep_client(ros, DescribeParameters, f"{N}/describe_parameters")
     try:
         assert client.wait_for_service(timeout_sec=STALL_S)

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT, call, cpu_ticks, wait_exit
+from conftest import call, cpu_ticks, wait_exit
 from _recording import half_car
 
 PERIODS = 1000

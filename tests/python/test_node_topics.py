@@ -1,7 +1,7 @@
 """The node on the graph: metrics and state at the configured rate with plausible values,
 namespaces and remaps, sim time with /clock."""
 
-from conftest import loop_status, node_names, spin_until, stamp_s, unexplained_gaps
+from conftest import node_names, skipped_s, spin_until, stamp_s, unexplained_gaps
 from half_car_msgs.msg import Metrics, State
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
@@ -11,16 +11,16 @@ def test_metrics_arrive_at_publish_rate_with_plausible_values(ros, start_node, c
     start_node("-p", "publish_rate_hz:=50.0")
     m = collect(Metrics, "/half_car/metrics", depth=500)
     d = collect(DiagnosticArray, "/diagnostics")
-    assert m.wait(1), "no metrics"
+    assert m.wait(1) and d.wait(1), "no metrics or diagnostics"
     m.clear()
+    skipped0 = skipped_s(d, -1)   # what the node had skipped before the window
     assert m.wait(150), "the metrics stopped"
     # Configured rate, exactly: consecutive stamps 1/50 s apart, none missing (reliable), but for
-    # time the node counted as skipped (a stall of over 0.1 s on a busy machine).
-    n = len(d.msgs)
-    assert d.wait(n + 1)
-    skipped_s = int(loop_status(d)["skipped_steps"]) * 1e-3
+    # time the node counted as skipped meanwhile (a stall of over 0.1 s on a busy machine).
+    assert d.wait(len(d.msgs) + 1)
+    skipped = skipped_s(d, -1) - skipped0
     stamps = [stamp_s(x.header.stamp) for x in m.msgs]
-    assert not unexplained_gaps(stamps, 0.02, skipped_s), (unexplained_gaps(stamps, 0.02, skipped_s), skipped_s)
+    assert not unexplained_gaps(stamps, 0.02, skipped), (unexplained_gaps(stamps, 0.02, skipped), skipped)
     # And on the wall clock (wall-clock mode): stamps are the system clock's time of the step, so
     # none is ahead of when the probe received it (a plant running faster than the clock would
     # be; an early step on input is at most one 1 ms period ahead). How far behind depends on

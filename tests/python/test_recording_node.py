@@ -81,7 +81,7 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     assert len(files) >= 4, files
     assert not path.exists()
     assert f"(the last of {len(files)} parts)" in n.log(), n.log()
-    stamps, spans, skipped_s = [], [], 0.0
+    stamps, spans, skipped_s, diag_ns = [], [], 0.0, 0
     for f in files:
         msgs = mcap_messages(f, validate_crcs=True)
         assert len(rosbags_messages(f)) == len(msgs)
@@ -91,6 +91,7 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
         stamps += [ns(d.header.stamp) for t, _, _, d in msgs if t == "/half_car/state"]
         # What the node counted as skipped so far (a stall of over 0.1 s on a busy machine).
         for d in (d for t, _, _, d in msgs if t == "/diagnostics"):
+            diag_ns = max(diag_ns, ns(d.header.stamp))
             for st in d.status:
                 kv = {v.key: v.value for v in st.values}
                 skipped_s = max(skipped_s, int(kv.get("skipped_steps", 0)) * 1e-3)
@@ -108,7 +109,8 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
     assert sum(g["samples"] for g in last["segments"]) == last["samples"]
     # Across the part boundaries too: increasing (none twice), no gap (States at 100 Hz) but for
     # time the node counted as skipped.
-    odd = unexplained_gaps([t * 1e-9 for t in stamps], 0.01, skipped_s)
+    # (Up to the last recorded /diagnostics: a skip after it is counted nowhere in the files.)
+    odd = unexplained_gaps([t * 1e-9 for t in stamps if t <= diag_ns], 0.01, skipped_s)
     assert len(stamps) > 300 and not odd, (odd, skipped_s)
     # Cut at 1 s, not sooner: every part but the last spans most of a second, so the number of
     # parts follows the run's length whatever the machine's speed (but for skipped time).

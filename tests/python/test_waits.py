@@ -13,10 +13,12 @@ def test_stamp_gaps_are_explained_only_by_skipped_time():
     assert unexplained_gaps(stamps, 0.01, 0.0) == []
     missing = stamps[:4] + stamps[5:]
     assert unexplained_gaps(missing, 0.01, 0.0)                 # a State missing, nothing skipped
-    assert unexplained_gaps(missing, 0.01, 0.01) == []          # one period, counted as skipped
+    assert unexplained_gaps(missing, 0.01, 0.01)                # the node never skips less than 0.1 s
     assert unexplained_gaps(stamps[:4] + stamps[3:], 0.01, 1.0)  # a repeated stamp: never explained
-    jump = stamps[:5] + [t + 0.2 for t in stamps[5:]]           # a stall of 0.2 s re-based the stamps
-    assert unexplained_gaps(jump, 0.01, 0.1) and unexplained_gaps(jump, 0.01, 0.2) == []
+    # A stall re-based the stamps 0.2 s and a fraction of a step on; the node counted 200 steps.
+    jump = stamps[:5] + [t + 0.2004 for t in stamps[5:]]
+    assert unexplained_gaps(jump, 0.01, 0.2) == []
+    assert unexplained_gaps(jump, 0.01, 0.1)                    # more left out than counted
 
 
 def test_a_log_that_only_repeats_itself_is_no_progress():
