@@ -132,9 +132,15 @@ def wait_exit(proc, progress, give_up=None, stall_s=None):
     if not wait_until(lambda: proc.poll() is not None, progress, give_up, stall_s):
         why = "ran past its bound" if give_up is not None and give_up() else \
             f"made no progress for {stall_s:g} s (or ran past MAX_WAIT_S, {MAX_WAIT_S:g} s)"
-        proc.kill()
-        proc.wait()
-        raise AssertionError(f"pid {proc.pid} {why} and was killed")
+        # SIGTERM first: a node killed outright stays on the graph until its DDS lease ends
+        # (about 50 s), and its services there left the next test's calls unanswered.
+        proc.terminate()
+        try:
+            proc.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        raise AssertionError(f"pid {proc.pid} {why} and was stopped")
     return proc.returncode
 
 
@@ -211,7 +217,6 @@ class Collector:
 
     def __init__(self, node, msg_type, topic, depth=100):
         self.msgs = []
-        self.times = []        # time.monotonic() at receipt
         self.unix_times = []   # time.time() at receipt (the clock of wall-clock stamps)
         self.sent_ns = []      # the DDS source timestamp: when the writer wrote it (system clock), ns
         self.sub = node.create_subscription(msg_type, topic, self._cb, reliable(depth))
@@ -219,12 +224,11 @@ class Collector:
 
     def _cb(self, m, info):
         self.msgs.append(m)
-        self.times.append(time.monotonic())
         self.unix_times.append(time.time())
         self.sent_ns.append(info["source_timestamp"])
 
     def clear(self):
-        for x in (self.msgs, self.times, self.unix_times, self.sent_ns):
+        for x in (self.msgs, self.unix_times, self.sent_ns):
             x.clear()
 
     def wait(self, n=1, stall_s=None):
@@ -311,20 +315,24 @@ def unexplained_gaps(stamps_s, period_s, skipped_s, step_s=1e-3):
     return odd
 
 
+def loop_values(array):
+    """The key-values of the plant loop's status in one DiagnosticArray ({} if it has none)."""
+    for s in array.status:
+        if s.name.endswith("plant loop"):
+            return {v.key: v.value for v in s.values}
+    return {}
+
+
 def skipped_s(diagnostics, k):
     """Steps the node counted as skipped by its k-th /diagnostics in a Collector, as time (1 ms steps)."""
-    for s in diagnostics.msgs[k].status:
-        if s.name.endswith("plant loop"):
-            return int({v.key: v.value for v in s.values}["skipped_steps"]) * 1e-3
-    raise AssertionError("no plant loop status")
+    return int(loop_values(diagnostics.msgs[k])["skipped_steps"]) * 1e-3
 
 
 def loop_status(diagnostics):
     """The key-values of the newest /diagnostics status of the plant loop in a Collector."""
     for arr in reversed(diagnostics.msgs):
-        for s in arr.status:
-            if s.name.endswith("plant loop"):
-                return {v.key: v.value for v in s.values}
+        if loop_values(arr):
+            return loop_values(arr)
     return {}
 
 

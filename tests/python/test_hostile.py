@@ -185,8 +185,8 @@ def test_3_a_huge_force_is_saturated_time_runs_on_and_no_burst_follows(ros, star
         # Time runs on: every State once, 10 ms apart (but for time the node counted as skipped).
         assert d.wait(len(d.msgs) + 1)
         skipped = skipped_s(d, -1) - skipped0
-        stamps = [stamp_s(m.header.stamp) for m in got]
-        assert not unexplained_gaps(stamps, 0.01, skipped), (unexplained_gaps(stamps, 0.01, skipped), skipped)
+        odd = unexplained_gaps([stamp_s(m.header.stamp) for m in got], 0.01, skipped)
+        assert not odd, (odd, skipped)
         # No burst: in any 100 ms of the node's time it wrote at most 100 ms of States plus one
         # late tick's catch-up (at most 0.1 s: 10 more). A busy machine makes it write later,
         # never more at once.

@@ -1,7 +1,7 @@
 """The node on the graph: metrics and state at the configured rate with plausible values,
 namespaces and remaps, sim time with /clock."""
 
-from conftest import node_names, skipped_s, spin_until, stamp_s, unexplained_gaps
+from conftest import loop_values, node_names, skipped_s, spin_until, stamp_s, unexplained_gaps
 from half_car_msgs.msg import Metrics, State
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,8 +19,8 @@ def test_metrics_arrive_at_publish_rate_with_plausible_values(ros, start_node, c
     # time the node counted as skipped meanwhile (a stall of over 0.1 s on a busy machine).
     assert d.wait(len(d.msgs) + 1)
     skipped = skipped_s(d, -1) - skipped0
-    stamps = [stamp_s(x.header.stamp) for x in m.msgs]
-    assert not unexplained_gaps(stamps, 0.02, skipped), (unexplained_gaps(stamps, 0.02, skipped), skipped)
+    odd = unexplained_gaps([stamp_s(x.header.stamp) for x in m.msgs], 0.02, skipped)
+    assert not odd, (odd, skipped)
     # And on the wall clock (wall-clock mode): stamps are the system clock's time of the step, so
     # none is ahead of when the probe received it (a plant running faster than the clock would
     # be; an early step on input is at most one 1 ms period ahead). How far behind depends on
@@ -80,8 +80,7 @@ def test_sim_time_publishes_clock(ros, start_node, collect):
     # machine held it back more than 0.1 s (skipped_steps, 1 ms each), per wall second. Within
     # a few catch-ups (0.1 simulated s each) over the 3 wall s between the second and the fifth.
     def paced_s(k):
-        (status,) = [x for x in d.msgs[k].status if x.name.endswith("plant loop")]
-        kv = {v.key: v.value for v in status.values}
+        kv = loop_values(d.msgs[k])
         return float(kv["sim_time_s"]) + int(kv["skipped_steps"]) * 1e-3
     rate = (paced_s(4) - paced_s(1)) / ((d.sent_ns[4] - d.sent_ns[1]) * 1e-9)
     assert 4.75 < rate < 5.25, rate

@@ -3,7 +3,7 @@
 ended by SIGTERM leaves a complete file that both readers decode, split at the change."""
 import json
 
-from conftest import call, unexplained_gaps
+from conftest import call, loop_values, unexplained_gaps
 from half_car_msgs.msg import State
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
@@ -92,9 +92,7 @@ def test_a_split_recording_is_whole_parts_that_hold_every_state_once(ros, start_
         # What the node counted as skipped so far (a stall of over 0.1 s on a busy machine).
         for d in (d for t, _, _, d in msgs if t == "/diagnostics"):
             diag_ns = max(diag_ns, ns(d.header.stamp))
-            for st in d.status:
-                kv = {v.key: v.value for v in st.values}
-                skipped_s = max(skipped_s, int(kv.get("skipped_steps", 0)) * 1e-3)
+            skipped_s = max(skipped_s, int(loop_values(d).get("skipped_steps", 0)) * 1e-3)
         events = [d for t, _, _, d in msgs if t == "/parameter_events"]
         # The first event holds every parameter (the run's start), in every part.
         assert events and len(events[0].new_parameters) > 50, f.name
