@@ -16,6 +16,14 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <!-- The services it serves: ~/pause, ~/resume (Trigger), the managed node's lifecycle services. -->
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <!-- ros2 launch half_car plant.launch.py (launch/): -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>launch_xml</exec_depend>
 
   <export>
     <build_type>ament_cargo</build_type>

@@ -58,7 +58,7 @@ def ping_pong(probe, n):
 def lockstep_run(periods, tmp):
     log = tmp / "bench_lockstep.log"
     node = subprocess.Popen([str(BIN / "half_car_node"), "--ros-args", "-p", "status_period_s:=0.0", "-p", "record.enabled:=false",
-                             "-p", "sync:=lockstep", "-p", f"stop_after_s:={periods * 0.001}"],
+                             "-p", "sync.mode:=lockstep", "-p", f"stop_after_s:={periods * 0.001}"],
                             stdout=subprocess.DEVNULL, stderr=open(log, "w"))
     out = tmp / "bench_lockstep.json"
     subprocess.run([sys.executable, str(SKYHOOK), str(out), str(periods)], check=True, timeout=600)

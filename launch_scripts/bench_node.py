@@ -240,7 +240,7 @@ def main():
         # Lossless, the plant runs only as fast as rclpy takes the messages (a few hundred per
         # second here): 20 simulated s with the subscriber.
         sim_s = 20.0 if with_sub else 600.0
-        node = run_node([*managed, "-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", f"stop_after_s:={sim_s}"], log)
+        node = run_node([*managed, "-p", "use_sim_time:=true", "-p", "real_time_factor:=0.0", "-p", f"stop_after_s:={sim_s}"], log)
         if with_sub:
             assert spin(20.0, lambda: on_graph("/half_car")), "node did not appear"
             lifecycle("configure")

@@ -5,6 +5,7 @@
 #   BENCH_SECONDS=10 BENCH_LATENCY_SECONDS=5 launch_scripts/bench_node.sh
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+cd "$here"
 bash tests/setup_env.sh >&2
 build
 venv="${HALF_CAR_VENV:-$here/.cache/venv}"

@@ -9,6 +9,7 @@
 #   BENCH_SECONDS=10 launch_scripts/bench_rt.sh
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+cd "$here"
 build
 export BENCH_SECONDS="${BENCH_SECONDS:-30}" BENCH_RT_PRIORITY="${BENCH_RT_PRIORITY:-80}"
 in_net '

@@ -11,8 +11,8 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 build
 export C_SKY="${C_SKY:-2000.0}"
 in_net '
-  target/release/half_car_node --ros-args "$@" & plant=$!
-  target/release/skyhook_controller --ros-args -p c_sky:=$C_SKY & ctrl=$!
+  "$bin"/half_car_node --ros-args "$@" & plant=$!
+  "$bin"/skyhook_controller --ros-args -p c_sky:=$C_SKY & ctrl=$!
   trap "kill -TERM $ctrl $plant 2>/dev/null" INT TERM
   while kill -0 $plant 2>/dev/null; do wait $plant || true; done
   kill -TERM $ctrl 2>/dev/null

@@ -4,18 +4,21 @@
 # with HALF_CAR_HOST_NETWORK=1 (or --host-network as the first argument).
 # Either way Ctrl-C or SIGTERM to a launch script is passed on to every process it started,
 # and the script returns only when they have all finished (every recording closed).
+# The processes run in the caller's working folder: relative paths (--params-file my.yaml,
+# record.path, road.file) and the default recordings/ folder are the caller's, as with any
+# command; the benchmarks cd into the repo themselves.
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-cd "$here"
+export bin="$here/target/release"
 host_network="${HALF_CAR_HOST_NETWORK:-0}"
 if [ "${1:-}" = "--host-network" ]; then host_network=1; shift; fi
 script_args=("$@")
 
 build() {
   # A no-op when up to date; on a fresh clone this builds the node (a few minutes).
-  if [ ! -x target/release/half_car_node ]; then
+  if [ ! -x "$bin/half_car_node" ]; then
     echo "launch: building the node and its tools (the first time only: a few minutes on 2 cores) ..." >&2
   fi
-  cargo build --release --bin half_car_node --bin skyhook_controller --bin bench_sleep_floor --bin bench_dds_echo >&2
+  (cd "$here" && cargo build --release --bin half_car_node --bin skyhook_controller --bin bench_sleep_floor --bin bench_dds_echo >&2)
 }
 
 # in_net 'shell commands' : run them with the chosen network (all in one namespace), in place of
@@ -45,6 +48,9 @@ in_net() {
     fi
     exit "$rc"
   else
+    export HALF_CAR_NETNS_NAME="${HALF_CAR_NETNS_NAME:-$(basename "$0" .sh)-$$}"
+    echo "launch: in the private network namespace '$HALF_CAR_NETNS_NAME'; a ROS CLI reaches it with" \
+         "$here/launch_scripts/attach.sh $HALF_CAR_NETNS_NAME ros2 node list" >&2
     exec bash "$here/tests/netns.sh" bash -c "$1" launch "${script_args[@]}"
   fi
 }

@@ -13,7 +13,7 @@ export N="${N:-3}"
 in_net '
   pids=()
   for i in $(seq 1 "$N"); do
-    target/release/half_car_node --ros-args -r __ns:=/car$i -p road.seed:=$i "$@" &
+    "$bin"/half_car_node --ros-args -r __ns:=/car$i -p road.seed:=$i "$@" &
     pids+=($!)
   done
   trap "kill -TERM ${pids[*]} 2>/dev/null" INT TERM

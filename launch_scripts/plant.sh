@@ -8,4 +8,4 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 build
-in_net 'exec target/release/half_car_node --ros-args "$@"'
+in_net 'exec "$bin"/half_car_node --ros-args "$@"'

@@ -10,6 +10,7 @@
 #   SOAK_NODE_ARGS='-p rt.priority:=50' launch_scripts/soak.sh 3600
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+cd "$here"
 duration="${script_args[0]:-3600}"
 bash tests/setup_env.sh >&2
 build

@@ -45,7 +45,7 @@
     rate_hz: 1000.0           # integration rate [Hz]
     publish_rate_hz: 100.0    # metrics/state rate [Hz]
     rms_window_s: 5.0         # sliding RMS window [s]
-    sim_time: false           # true: sim time, publish /clock (read-only)
+    use_sim_time: false       # true: sim time, publish /clock (read-only)
     real_time_factor: 1.0     # sim time pacing; 0 = as fast as possible
     stop_after_s: 0.0         # 0 = run until stopped (read-only)
     actuator_timeout_s: 0.1   # [s]; 0 = hold the last command
@@ -59,10 +59,11 @@
       priority: 0             # SCHED_FIFO priority of the loop thread, 1-99; 0 = off
       lock_memory: false      # mlockall the node's memory
     status_period_s: 5.0      # one-line status on stderr and /rosout [s]; 0 = off
-    sync: free                # free | lockstep (controller in the loop; read-only)
-    sync.period_s: 0.001      # lockstep control period [s], whole steps (read-only)
-    sync.inputs: actuator     # what a lockstep period waits for: actuator, road, actuator,road (read-only)
-    sync.timeout_s: 1.0       # lockstep: wall time before a missing input is reported [s]
+    sync:
+      mode: free              # free | lockstep (controller in the loop; read-only)
+      period_s: 0.001         # lockstep control period [s], whole steps (read-only)
+      inputs: actuator        # what a lockstep period waits for: actuator, road, actuator,road (read-only)
+      timeout_s: 1.0          # lockstep: wall time before a missing input is reported [s]
     lifecycle: false          # managed (lifecycle) node: starts unconfigured (read-only)
     record:
       enabled: true           # read-only

@@ -23,7 +23,7 @@ install="$ws/install"
 # binaries it installs (cargo also builds them from other checkouts sharing the target dir).
 stamp="$ws/.built.sha256"
 inputs() {
-  (cd "$here" && find package.xml Cargo.toml Cargo.lock src msg params launch_scripts -type f -print0 \
+  (cd "$here" && find package.xml Cargo.toml Cargo.lock src msg params launch_scripts launch -type f -print0 \
      | sort -z | xargs -0 sha256sum
    sha256sum "$here/tests/colcon_ws.sh"; cat "$venv/.requirements.sha256"; rustc -V; cargo -V
    echo "$target"; stat -c '%n %s %Y' "$target"/release/{half_car_node,skyhook_controller} 2>/dev/null

@@ -8,7 +8,17 @@
 # recording); only then does the namespace end. Whatever is still inside after
 # HALF_CAR_STOP_TIMEOUT seconds (default 30) is killed, so nothing outlives the script.
 # Usage: tests/netns.sh COMMAND [ARGS...]
+#
+# A door for a ROS CLI started later (launch_scripts/attach.sh): with HALF_CAR_NETNS_NAME=NAME
+# the namespace's first PID is kept in the file NAME of `tests/netns.sh --doors` (a folder of
+# $XDG_RUNTIME_DIR, or of ${TMPDIR:-/tmp} without it) while the namespace lives.
 set -euo pipefail
+if [ -n "${XDG_RUNTIME_DIR:-}" ]; then doors="$XDG_RUNTIME_DIR/half_car/netns"; else doors="${TMPDIR:-/tmp}/half_car-$(id -u)/netns"; fi
+if [ "${1:-}" = "--doors" ]; then echo "$doors"; exit 0; fi
+if [ -n "${HALF_CAR_NETNS_NAME:-}" ]; then
+  [[ "$HALF_CAR_NETNS_NAME" =~ ^[A-Za-z0-9._-]+$ ]] && [ "$HALF_CAR_NETNS_NAME" != . ] && [ "$HALF_CAR_NETNS_NAME" != .. ] || {
+    echo "netns: HALF_CAR_NETNS_NAME='$HALF_CAR_NETNS_NAME': use letters, digits, '.', '_' and '-' only" >&2; exit 2; }
+fi
 prefix=()
 [ "$(id -u)" -eq 0 ] || prefix=(unshare -r)
 
@@ -60,6 +70,19 @@ forward() {
   if [ -n "$first" ]; then kill -TERM "$first" 2>/dev/null || true; fi
 }
 trap forward INT TERM
+door=""
+if [ -n "${HALF_CAR_NETNS_NAME:-}" ]; then
+  mkdir -p -m 700 "$doors"
+  door="$doors/$HALF_CAR_NETNS_NAME"
+  for _ in $(seq 1 100); do   # until unshare has forked the namespace's first process
+    first=""
+    read -r first _ < "/proc/$ns/task/$ns/children" 2>/dev/null || true
+    [ -n "$first" ] && break
+    sleep 0.02
+  done
+  [ -n "$first" ] && echo "$first" > "$door"
+  trap 'rm -f "$door"' EXIT
+fi
 rc=0
 while :; do
   wait "$ns" && rc=0 || rc=$?

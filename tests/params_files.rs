@@ -5,7 +5,7 @@ use half_car::config::{table, PlantSettings, PARAMS};
 use half_car::ros::{args, node};
 
 fn load(file: &str) -> PlantSettings {
-    let a = args::parse(&["--ros-args".into(), "--params-file".into(), file.into()], "half_car").unwrap();
+    let a = args::parse(&["--ros-args".into(), "--params-file".into(), file.into()], "half_car", node::declares).unwrap();
     node::settings_from_args(&a).unwrap_or_else(|e| panic!("{file}: {e}"))
 }
 
@@ -28,7 +28,7 @@ fn variant_files_select_their_absorber() {
         let d = s.params.kind.default_params();
         assert_eq!((s.params.front.kb, s.params.rear.cb), (d.kb, d.cb), "{file}");
         // Also valid under the node's namespace and another node name (section '/**').
-        let a = args::parse(&["--ros-args".into(), "-r".into(), "__ns:=/car2".into(), "--params-file".into(), file.into()], "half_car").unwrap();
+        let a = args::parse(&["--ros-args".into(), "-r".into(), "__ns:=/car2".into(), "--params-file".into(), file.into()], "half_car", node::declares).unwrap();
         assert_eq!(node::settings_from_args(&a).unwrap(), s);
         assert!(table::apply(&PlantSettings::default(), &[], table::Typing::Strict, true).is_ok());
     }

@@ -56,3 +56,23 @@ if [ "$(cat "$msg_stamp" 2>/dev/null)" != "$msg_want" ] || ! "$venv/bin/python" 
 else
   echo "setup_env: reusing half_car_msgs"
 fi
+
+# The real Jazzy `ros2` CLI and `ros2 launch` (not on the package registries): installed from a
+# folder that holds them, HALF_CAR_ROS2_TOOLS=DIR with DIR/ros2cli-jazzy/install.sh and
+# DIR/launch-jazzy/install.sh (wheels built from the upstream jazzy branches). The tests that use
+# them (test_launch.py, the CLI round trip of test_ros_conventions.py) skip, saying so, without.
+if [ -n "${HALF_CAR_ROS2_TOOLS:-}" ]; then
+  tools="$(cd "$HALF_CAR_ROS2_TOOLS" && pwd)"
+  tools_stamp="$venv/.ros2_tools.sha256"
+  tools_want="$( (cat "$stamp"; find "$tools/ros2cli-jazzy" "$tools/launch-jazzy" -maxdepth 1 -type f | sort | xargs sha256sum) | sha256sum | cut -d' ' -f1)"
+  if [ "$(cat "$tools_stamp" 2>/dev/null)" != "$tools_want" ] || [ ! -x "$venv/bin/ros2" ]; then
+    echo "setup_env: installing the ros2 CLI and ros2 launch from $tools"
+    bash "$tools/ros2cli-jazzy/install.sh" "$venv"
+    bash "$tools/launch-jazzy/install.sh" "$venv"
+    echo "$tools_want" > "$tools_stamp"
+  else
+    echo "setup_env: reusing the ros2 CLI and ros2 launch"
+  fi
+elif [ ! -x "$venv/bin/ros2" ]; then
+  echo "setup_env: no ros2 CLI / ros2 launch (set HALF_CAR_ROS2_TOOLS=DIR to install them): their tests will skip"
+fi

@@ -68,9 +68,11 @@ impl Timeline {
             .last()
             .map(|p| p.settings.clone())
             .unwrap_or_default();
-        // Unknown names (other nodes' extras) are skipped, not fatal.
+        // Recordings of older versions name some parameters as they were then (`sync`); unknown
+        // names (other nodes' extras) are skipped, not fatal.
         let known: Vec<_> = list
             .into_iter()
+            .map(|(n, v)| (table::new_name(&n).map_or(n, str::to_string), v))
             .filter(|(n, _)| table::find(n).is_some())
             .collect();
         let settings = table::apply(&base, &known, Typing::Lenient, false)

@@ -21,7 +21,7 @@ fn main() {
 }
 
 fn run() -> Result<()> {
-    let a = args::parse(&[], "bench_dds_echo")?;
+    let a = args::parse(&[], "bench_dds_echo", |_| false)?;
     let stop = node::stop_on_signals()?;
     let (context, mut ros_node) = node::create_node(&a)?;
     let t_in = node::topic(&ros_node, "/bench/rs_echo_in", types::ROAD_PROFILE)?;

@@ -12,11 +12,15 @@ fn main() {
         println!("{}", HELP);
         return;
     }
+    if argv.iter().take_while(|a| *a != "--ros-args").any(|a| a == "-V" || a == "--version") {
+        println!("half_car_node {}", env!("CARGO_PKG_VERSION"));
+        return;
+    }
     if argv.first().map(String::as_str) == Some("--params-table") {
         print!("{}", half_car::interface::parameters::markdown_table());
         return;
     }
-    let result = args::parse(&argv, "half_car").map_err(anyhow::Error::from).and_then(|a| {
+    let result = args::parse(&argv, "half_car", node::declares).map_err(anyhow::Error::from).and_then(|a| {
         if let Some(extra) = a.other.first() {
             anyhow::bail!("unexpected argument '{extra}': node options go after --ros-args (see --help)");
         }
@@ -37,11 +41,14 @@ fn main() {
 const HELP: &str = "half_car_node: half-car suspension plant (IDES/INES energy sinks) as a ROS 2 node
 
 Usage: half_car_node [--ros-args ARGS...]
+       half_car_node --help | --version | --params-table
 
 ROS arguments (as rclcpp takes them):
   -p NAME:=VALUE          set a parameter (e.g. -p absorber:=ines -p front.b:=150.0; a double
                           needs its decimal point: 150 is an integer)
-  --params-file FILE      ROS 2 parameter YAML (e.g. params/ides.yaml)
+  --params-file FILE      ROS 2 parameter YAML (e.g. params/ides.yaml; relative to the working
+                          folder). Names of a /** section the node does not declare are
+                          ignored with an info line, as rclcpp does; a named section refuses them
   -r __ns:=/NS            namespace;  -r __node:=NAME  node name (default half_car)
   -r 'FROM:=TO'           remap a topic (e.g. -r '~/road:=/road': quote it, or the shell
                           expands ~ into your home folder and the rule matches nothing)

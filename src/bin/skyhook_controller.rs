@@ -3,7 +3,7 @@
 //! above each axle), clamped to +-max_force: the classic sky-hook damper.
 //!
 //! Usage: skyhook_controller [--ros-args -p c_sky:=2000.0 -p max_force:=3000.0
-//!        -r state:=/half_car/state -r actuator_force:=/half_car/actuator_force]
+//!        -r /half_car/state:=/car1/half_car/state ...]; see HELP.
 
 use anyhow::{anyhow, bail, Result};
 use half_car::config::{table, ParamValue, PlantSettings};
@@ -24,11 +24,34 @@ fn main() {
 }
 
 fn run(argv: &[String]) -> Result<()> {
-    let a = args::parse(argv, "skyhook_controller")?;
+    if argv.iter().take_while(|a| *a != "--ros-args").any(|a| a == "-h" || a == "--help") {
+        println!("{HELP}");
+        return Ok(());
+    }
+    if argv.iter().take_while(|a| *a != "--ros-args").any(|a| a == "-V" || a == "--version") {
+        println!("skyhook_controller {}", env!("CARGO_PKG_VERSION"));
+        return Ok(());
+    }
+    let declared = |n: &str| matches!(n, "c_sky" | "max_force" | "use_sim_time") || n.starts_with("vehicle.");
+    let a = args::parse(argv, "skyhook_controller", declared)?;
+    if let Some(extra) = a.other.first() {
+        bail!("unexpected argument '{extra}': parameters and remaps go after --ros-args (see --help)");
+    }
+    for line in &a.ignored {
+        eprintln!("[INFO] [skyhook_controller]: {line}");
+    }
     let (mut c_sky, mut max_force) = (2000.0, 3000.0);
     // Vehicle geometry as the plant has it (vehicle.* parameters may be given here too).
     let mut plant_params: Vec<(String, ParamValue)> = Vec::new();
     for (n, v) in &a.params {
+        // Its stamps are the plant's (each command answers a State), so it keeps time with the
+        // plant on either clock: use_sim_time is taken (launch files give it to every node).
+        if n == "use_sim_time" {
+            if !matches!(v, ParamValue::Bool(_)) {
+                bail!("parameter 'use_sim_time' is a bool, got {v}");
+            }
+            continue;
+        }
         let x = match v {
             ParamValue::Double(x) => *x,
             // As the plant (and rclcpp): a double parameter takes a double.
@@ -40,7 +63,7 @@ fn run(argv: &[String]) -> Result<()> {
             "max_force" if x.is_finite() && x > 0.0 => max_force = x,
             "c_sky" | "max_force" => bail!("{n} = {x} is not allowed: c_sky >= 0, max_force > 0 (finite)"),
             _ if n.starts_with("vehicle.") => plant_params.push((n.clone(), v.clone())),
-            _ => bail!("unknown parameter '{n}': allowed are c_sky [N s/m], max_force [N], vehicle.lf, vehicle.lr"),
+            _ => bail!("unknown parameter '{n}': allowed are c_sky [N s/m], max_force [N], use_sim_time, vehicle.lf, vehicle.lr [m]"),
         }
     }
     let settings = table::apply(&PlantSettings::default(), &plant_params, table::Typing::Strict, false).map_err(|e| anyhow!("{e}"))?;
@@ -48,8 +71,10 @@ fn run(argv: &[String]) -> Result<()> {
 
     let stop = node::stop_on_signals()?;
     let (context, mut ros_node) = node::create_node(&a)?;
-    let state_name = a.resolve("/half_car/state");
-    let force_name = a.resolve("/half_car/actuator_force");
+    // Relative names: in a namespace (-r __ns:=/car1, a launch file's namespace) it finds the
+    // plant of that namespace, /car1/half_car/state.
+    let state_name = a.resolve("half_car/state");
+    let force_name = a.resolve("half_car/actuator_force");
     let t_state = node::topic(&ros_node, &state_name, types::STATE)?;
     let t_force = node::topic(&ros_node, &force_name, types::ACTUATOR_FORCE)?;
     let mut sub = ros_node.create_subscription::<State>(&t_state, None).map_err(|e| anyhow!("{e:?}"))?;
@@ -83,3 +108,22 @@ fn run(argv: &[String]) -> Result<()> {
     node::leave_graph(context, ros_node, graph);
     Ok(())
 }
+
+const HELP: &str = "skyhook_controller: example sky-hook controller for half_car_node's closed loop
+
+Usage: skyhook_controller [--ros-args ARGS...]
+
+Subscribes the plant's State and answers each with an ActuatorForce stamped as that State:
+-c_sky times the absolute vertical velocity of the body above each axle, clamped to +-max_force.
+
+ROS arguments (as rclcpp takes them):
+  -p c_sky:=2000.0        sky-hook gain, N s/m (>= 0; default 2000.0)
+  -p max_force:=3000.0    force limit per axle, N (> 0; default 3000.0)
+  -p vehicle.lf:=1.2 ...  the plant's geometry, if it is not the default vehicle
+  -p use_sim_time:=true   accepted (launch files pass it): commands carry the State's stamps
+  --params-file FILE      ROS 2 parameter YAML (its /** section may hold other nodes' names)
+  -r __ns:=/NS  -r __node:=NAME
+Topics: half_car/state in, half_car/actuator_force out, relative to the namespace (at the root
+/half_car/state and /half_car/actuator_force); remap them as resolved names, e.g.
+  -r /half_car/state:=/car1/plant/state -r /half_car/actuator_force:=/car1/plant/actuator_force
+Environment: ROS_DOMAIN_ID (default 0).";

@@ -48,6 +48,12 @@ const RECORD_MAX_DURATION_S_ANY: Range = Range::new(0.0, run_limits::RECORD_MAX_
 const RECORD_MAX_BYTES_ANY: Range = Range::new(0.0, run_limits::RECORD_MAX_BYTES.max, "bytes");
 const CB_ANY: Range = Range::new(0.0, 1e8, "N s/m^3 (IDES) or N s/m (INES)");
 
+/// Names that are no longer parameters, with the one to write instead: `sync` became `sync.mode`
+/// because no name may be the prefix of another (`sync` beside `sync.period_s` cannot be written
+/// as nested YAML, so `ros2 param dump` failed on it); `sim_time` became `use_sim_time`, the name
+/// every ROS node declares (one name, not two for one setting).
+pub static RENAMED: &[(&str, &str)] = &[("sim_time", "use_sim_time"), ("sync", "sync.mode")];
+
 /// Every parameter, in the order `ros2 param list` shows them (sorted by name).
 pub static PARAMS: &[ParamDef] = &[
     ParamDef {
@@ -215,27 +221,9 @@ pub static PARAMS: &[ParamDef] = &[
         get: |s| ParamValue::Integer(s.rt.priority),
         set: Setter::Integer(|s, v| s.rt.priority = v),
     },
-    boolean!("sim_time", Affects::PACE, "Run on simulated time and publish /clock (paced by real_time_factor) instead of following the wall clock.", true, |s| s.sim_time),
     double!("speed", Affects::ROAD, "Vehicle speed v, m/s: sets the rear-wheel delay (lf+lr)/v and the ISO road spectrum.", road_limits::SPEED, false, |s| s.speed),
     double!("status_period_s", Affects::NONE, "Period of the one-line status on stderr and /rosout, s (0: off).", run_limits::STATUS_PERIOD_S, false, |s| s.status_period_s),
     double!("stop_after_s", Affects::NONE, "Stop the node after this much simulated time, s (0: run until stopped).", run_limits::STOP_AFTER_S, true, |s| s.stop_after_s),
-    ParamDef {
-        name: "sync",
-        affects: Affects::PACE,
-        ty: ParamType::String,
-        description: "free: paced on the wall clock or sim time, inputs applied when they arrive; lockstep: sim time in control periods of sync.period_s, each published as a State stamped with its start and integrated once the inputs of sync.inputs, stamped with that start, came (a controller in the loop; no message is dropped). Setting lockstep sets sim_time true.",
-        range: None,
-        choices: &SyncMode::NAMES,
-        read_only: true,
-        get: |s| ParamValue::String(s.sync.mode.name().to_string()),
-        set: Setter::Str(|s, v| {
-            s.sync.mode = v.parse()?;
-            if s.sync.mode == SyncMode::Lockstep {
-                s.sim_time = true;
-            }
-            Ok(())
-        }),
-    },
     ParamDef {
         name: "sync.inputs",
         affects: Affects::NONE,
@@ -247,6 +235,23 @@ pub static PARAMS: &[ParamDef] = &[
         get: |s| ParamValue::String(s.sync.inputs.name().to_string()),
         set: Setter::Str(|s, v| {
             s.sync.inputs = v.parse()?;
+            Ok(())
+        }),
+    },
+    ParamDef {
+        name: "sync.mode",
+        affects: Affects::PACE,
+        ty: ParamType::String,
+        description: "free: paced on the wall clock or sim time, inputs applied when they arrive; lockstep: sim time in control periods of sync.period_s, each published as a State stamped with its start and integrated once the inputs of sync.inputs, stamped with that start, came (a controller in the loop; no message is dropped). Setting lockstep sets use_sim_time true. Formerly sync, a name now refused with this one as the hint.",
+        range: None,
+        choices: &SyncMode::NAMES,
+        read_only: true,
+        get: |s| ParamValue::String(s.sync.mode.name().to_string()),
+        set: Setter::Str(|s, v| {
+            s.sync.mode = v.parse()?;
+            if s.sync.mode == SyncMode::Lockstep {
+                s.sim_time = true;
+            }
             Ok(())
         }),
     },
@@ -266,6 +271,7 @@ pub static PARAMS: &[ParamDef] = &[
             Ok(())
         }),
     },
+    boolean!("use_sim_time", Affects::PACE, "Run on simulated time and publish it on /clock (paced by real_time_factor) instead of following the wall clock: the plant is the graph's clock source, so the other nodes of a launch take use_sim_time true too. Declared as rclcpp declares it on every node; formerly sim_time, a name now refused with this one as the hint.", true, |s| s.sim_time),
     double!("vehicle.g", Affects::PLANT, "Gravity g, m/s^2 (static wheel loads: GA constraints, road-holding figures, the unilateral tyre).", phys::G, true, |s| s.params.vehicle.g),
     double!("vehicle.i_phi", Affects::PLANT, "Body pitch inertia I_phi, kg m^2.", phys::I_PHI, true, |s| s.params.vehicle.i_phi),
     double!("vehicle.lf", Affects::PLANT.with(Affects::ROAD), "Centre of mass to front axle lf, m.", phys::ARM, true, |s| s.params.vehicle.lf),

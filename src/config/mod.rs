@@ -42,7 +42,7 @@ impl PlantSettings {
             return Ok(());
         }
         if !self.sim_time {
-            return Err("sync = 'lockstep' runs in sim time: sim_time must be true (setting sync to lockstep sets it)".into());
+            return Err("sync.mode = 'lockstep' runs in sim time: use_sim_time must be true (setting sync.mode to lockstep sets it)".into());
         }
         if self.sync.inputs.road && self.road.source != RoadSource::Topic {
             return Err(format!(

@@ -5,7 +5,7 @@
 use crate::validation::{ChoiceError, ParamError, Range};
 use std::str::FromStr;
 
-/// `sync`: free running or in lockstep.
+/// `sync.mode`: free running or in lockstep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SyncMode {
     /// Paced on the wall clock or sim time; inputs are applied when they arrive.
@@ -129,17 +129,17 @@ mod tests {
             let p: Vec<(std::string::String, crate::config::ParamValue)> = p.iter().map(|(n, v)| (n.to_string(), v.clone())).collect();
             apply(&PlantSettings::default(), &p, Typing::Strict, false)
         };
-        let lockstep = || ("sync", Str("lockstep".into()));
+        let lockstep = || ("sync.mode", Str("lockstep".into()));
         let s = set(&[lockstep()]).unwrap();
         assert!(s.sim_time && s.sync.mode == SyncMode::Lockstep);
-        let e = set(&[lockstep(), ("sim_time", Bool(false))]).unwrap_err().to_string();
+        let e = set(&[lockstep(), ("use_sim_time", Bool(false))]).unwrap_err().to_string();
         assert!(e.contains("runs in sim time"), "{e}");
         let e = set(&[lockstep(), ("sync.inputs", Str("road".into()))]).unwrap_err().to_string();
         assert!(e.contains("road.source = topic"), "{e}");
         assert!(set(&[lockstep(), ("sync.inputs", Str("road".into())), ("road.source", Str("topic".into()))]).is_ok());
         let e = set(&[lockstep(), ("rate_hz", Double(300.0))]).unwrap_err().to_string();
         assert!(e.contains("whole number"), "{e}");
-        let e = set(&[("sync", Str("fast".into()))]).unwrap_err().to_string();
+        let e = set(&[("sync.mode", Str("fast".into()))]).unwrap_err().to_string();
         assert!(e.contains("free, lockstep"), "{e}");
     }
 

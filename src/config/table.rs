@@ -117,6 +117,8 @@ fn type_hint(expected: ParamType, value: &ParamValue) -> String {
 pub enum SetError {
     #[error("unknown parameter '{0}'")]
     Unknown(String),
+    #[error("unknown parameter '{old}': it is now called '{new}' (write {new}:=... or, in a parameter file, the nested form)")]
+    Renamed { old: String, new: &'static str },
     #[error("parameter '{name}' is {} {expected}, got {} {got} ({value}){hint}", article(expected), article(got))]
     WrongType { name: String, expected: &'static str, got: &'static str, value: String, hint: String },
     #[error("parameter '{0}' is read-only while the node runs")]
@@ -323,11 +325,24 @@ impl ParamDef {
 /// Longest string parameter, characters (Linux `PATH_MAX`).
 pub const MAX_STRING_LEN: usize = 4096;
 
-pub use super::definitions::PARAMS;
+pub use super::definitions::{PARAMS, RENAMED};
 
 /// Look a parameter up by name.
 pub fn find(name: &str) -> Option<&'static ParamDef> {
     PARAMS.iter().find(|p| p.name == name)
+}
+
+/// The name a renamed parameter has now (`sync` -> `sync.mode`), for reading old recordings.
+pub fn new_name(old: &str) -> Option<&'static str> {
+    RENAMED.iter().find(|(o, _)| *o == old).map(|(_, new)| *new)
+}
+
+/// The refusal of a name that is no parameter: with the new name where it was renamed.
+pub fn unknown(name: &str) -> SetError {
+    match new_name(name) {
+        Some(new) => SetError::Renamed { old: name.to_string(), new },
+        None => SetError::Unknown(name.to_string()),
+    }
 }
 
 /// How strictly types are matched.
@@ -355,7 +370,7 @@ pub fn change(
     let mut ordered: Vec<&(String, ParamValue)> = changes.iter().collect();
     ordered.sort_by_key(|(n, _)| n != "absorber");
     for (name, value) in ordered {
-        let def = find(name).ok_or_else(|| SetError::Unknown(name.clone()))?;
+        let def = find(name).ok_or_else(|| unknown(name))?;
         let type_ok = value.type_of() == def.ty
             || (typing == Typing::Lenient && def.ty == ParamType::Double && value.type_of() == ParamType::Integer);
         if !type_ok {
@@ -417,6 +432,18 @@ mod tests {
         sorted.sort();
         sorted.dedup();
         assert_eq!(names, sorted, "PARAMS must be sorted by name without duplicates");
+        // Nested YAML (`ros2 param dump`, parameter files) cannot hold a name that is also the
+        // prefix of another: `sync` beside `sync.period_s`.
+        for a in &names {
+            for b in &names {
+                assert!(!b.starts_with(&format!("{a}.")), "'{a}' is the prefix of '{b}'");
+            }
+        }
+        for (old, new) in RENAMED {
+            assert!(find(old).is_none() && find(new).is_some(), "{old} -> {new}");
+            let e = apply(&PlantSettings::default(), &[(old.to_string(), ParamValue::Bool(true))], Typing::Strict, false).unwrap_err();
+            assert!(e.to_string().contains(&format!("now called '{new}'")), "{e}");
+        }
         let s = PlantSettings::default();
         for p in PARAMS {
             let v = (p.get)(&s);

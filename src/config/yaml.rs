@@ -17,8 +17,8 @@ use serde_yaml::Value;
 pub enum YamlError {
     #[error("not valid YAML: {0}")]
     Syntax(String),
-    #[error("a parameter file is a map of node names to 'ros__parameters'")]
-    NotAMap,
+    #[error("found {0} where a parameter file has a map of node names (or /**), each to a 'ros__parameters' map")]
+    NotAMap(&'static str),
     #[error("node names in a parameter file must be strings")]
     NodeName,
     #[error("section '{0}' has no 'ros__parameters' map")]
@@ -33,12 +33,36 @@ pub enum YamlError {
     ValueType(String),
 }
 
+/// What a parameter file gives one node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileParams {
+    /// The parameters, flattened to dotted names, each once, in first-seen order.
+    pub params: Vec<(String, ParamValue)>,
+    /// Names that only a `/**` section gave and the node does not declare: ignored, as rclcpp
+    /// ignores them (one file serves every node of a launch); a named section refuses them.
+    pub ignored: Vec<String>,
+}
+
+/// What a YAML document is, for a refusal that says what was found.
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "an empty document",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Sequence(_) => "a list",
+        Value::Mapping(_) => "a map",
+        Value::Tagged(_) => "a tagged value",
+    }
+}
+
 /// Parameters for `node_fqn` (e.g. `/half_car` or `/car1/half_car`) from a parameter file's
 /// text, flattened to dotted names. Sections that match (`/**`, the bare node name, the fully
-/// qualified name) are merged in that order, later ones winning, as rclcpp does.
-pub fn parse_params_file(text: &str, node_fqn: &str) -> Result<Vec<(String, ParamValue)>, YamlError> {
+/// qualified name) are merged in that order, later ones winning, as rclcpp does; `declared`
+/// says which names the node has, for the names of `/**` sections only.
+pub fn parse_params_file(text: &str, node_fqn: &str, declared: impl Fn(&str) -> bool) -> Result<FileParams, YamlError> {
     let doc: Value = serde_yaml::from_str(text).map_err(|e| YamlError::Syntax(e.to_string()))?;
-    let top = doc.as_mapping().ok_or(YamlError::NotAMap)?;
+    let top = doc.as_mapping().ok_or(YamlError::NotAMap(kind_of(&doc)))?;
     let node_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
     let fqn = if node_fqn.starts_with('/') { node_fqn.to_string() } else { format!("/{node_fqn}") };
     let rank = |key: &str| -> Option<u8> {
@@ -61,19 +85,24 @@ pub fn parse_params_file(text: &str, node_fqn: &str) -> Result<Vec<(String, Para
         return Err(YamlError::NoSection { fqn, node: node_name.to_string() });
     }
     sections.sort_by_key(|(r, _)| *r);
-    let mut out: Vec<(String, ParamValue)> = Vec::new();
-    for (_, params) in sections {
+    // Later sections win: keep the last value of each name, in first-seen order, with whether
+    // a named section gave it.
+    let mut merged: Vec<(String, ParamValue, bool)> = Vec::new();
+    for (rank, params) in sections {
+        let mut out = Vec::new();
         flatten("", params, &mut out)?;
-    }
-    // Later sections win: keep the last value of each name, in first-seen order.
-    let mut merged: Vec<(String, ParamValue)> = Vec::new();
-    for (n, v) in out {
-        match merged.iter_mut().find(|(m, _)| *m == n) {
-            Some(slot) => slot.1 = v,
-            None => merged.push((n, v)),
+        for (n, v) in out {
+            match merged.iter_mut().find(|(m, _, _)| *m == n) {
+                Some(slot) => (slot.1, slot.2) = (v, slot.2 || rank > 0),
+                None => merged.push((n, v, rank > 0)),
+            }
         }
     }
-    Ok(merged)
+    let (kept, ignored): (Vec<_>, Vec<_>) = merged.into_iter().partition(|(n, _, named)| *named || declared(n));
+    Ok(FileParams {
+        params: kept.into_iter().map(|(n, v, _)| (n, v)).collect(),
+        ignored: ignored.into_iter().map(|(n, _, _)| n).collect(),
+    })
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, ParamValue)>) -> Result<(), YamlError> {
@@ -130,7 +159,7 @@ mod tests {
     #[test]
     fn flattens_merges_and_round_trips() {
         let text = "/**:\n  ros__parameters:\n    speed: 10\n    front: {b: 1.5}\nhalf_car:\n  ros__parameters:\n    speed: 20.0\n    absorber: ines\nother:\n  ros__parameters:\n    speed: 99.0\n";
-        let p = parse_params_file(text, "/half_car").unwrap();
+        let p = parse_params_file(text, "/half_car", |_| true).unwrap().params;
         assert_eq!(
             p,
             vec![
@@ -140,7 +169,29 @@ mod tests {
             ]
         );
         let written = write_params_file("half_car", &p, "test");
-        assert_eq!(parse_params_file(&written, "/half_car").unwrap(), p);
-        assert!(parse_params_file("other:\n  ros__parameters: {}\n", "/half_car").is_err());
+        assert_eq!(parse_params_file(&written, "/half_car", |_| true).unwrap().params, p);
+        assert!(parse_params_file("other:\n  ros__parameters: {}\n", "/half_car", |_| true).is_err());
+    }
+
+    #[test]
+    fn a_wildcard_section_may_carry_other_nodes_names_a_named_one_may_not() {
+        let declared = |n: &str| n == "speed";
+        let text = "/**:\n  ros__parameters:\n    speed: 10.0\n    c_sky: 2000.0\n    shared: {x: 1}\n";
+        let p = parse_params_file(text, "/half_car", declared).unwrap();
+        assert_eq!(p.params, vec![("speed".to_string(), ParamValue::Double(10.0))]);
+        assert_eq!(p.ignored, vec!["c_sky".to_string(), "shared.x".to_string()]);
+        // The same name in the node's own section is kept (and refused later, as unknown).
+        let text = "/**:\n  ros__parameters:\n    c_sky: 1.0\nhalf_car:\n  ros__parameters:\n    c_sky: 2.0\n";
+        let p = parse_params_file(text, "/half_car", declared).unwrap();
+        assert_eq!((p.params, p.ignored), (vec![("c_sky".to_string(), ParamValue::Double(2.0))], vec![]));
+    }
+
+    #[test]
+    fn a_file_that_is_no_map_says_once_what_it_found() {
+        for (text, found) in [("", "an empty document"), ("- a\n- b\n", "a list"), ("hello\n", "a string")] {
+            let e = parse_params_file(text, "/half_car", |_| true).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("found {found} where")), "{e}");
+            assert_eq!(e.matches("map of node names").count(), 1, "{e}");
+        }
     }
 }

@@ -263,7 +263,7 @@ impl<T: Transport> PlantLoop<T> {
             RunState::Paused => {}
         }
         if !self.settings.sim_time {
-            return Err("~/step needs sim time: on the wall clock (sim_time false) simulated time follows the wall clock".into());
+            return Err("~/step needs sim time: on the wall clock (use_sim_time false) simulated time follows the wall clock".into());
         }
         if periods > MAX_STEP_PERIODS {
             return Err(format!("periods = {periods}: at most {MAX_STEP_PERIODS} per call"));

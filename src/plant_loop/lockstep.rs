@@ -1,4 +1,4 @@
-//! Lockstep co-simulation (`sync` lockstep): the plant runs in sim time in control periods of
+//! Lockstep co-simulation (`sync.mode` lockstep): the plant runs in sim time in control periods of
 //! `sync.period_s` (a whole number of steps). Period k covers [t_k, t_k + T): the loop publishes
 //! the State at t_k (stamped t_k) and `/clock`, waits for the inputs of period k (an
 //! `ActuatorForce` stamped t_k, and with `road` in `sync.inputs` a road sample stamped t_k or

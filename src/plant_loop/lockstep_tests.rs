@@ -126,10 +126,10 @@ fn names() -> TopicNames {
     TopicNames::resolve(|n| n.replace('~', "/t"))
 }
 
-/// Lockstep settings as a user gives them (`sync lockstep` implies sim time).
+/// Lockstep settings as a user gives them (`sync.mode lockstep` implies sim time).
 fn lockstep(extra: &[(&str, ParamValue)]) -> PlantSettings {
     let mut p: Vec<(String, ParamValue)> = vec![
-        ("sync".into(), ParamValue::String("lockstep".into())),
+        ("sync.mode".into(), ParamValue::String("lockstep".into())),
         ("status_period_s".into(), ParamValue::Double(0.0)),
         ("record.enabled".into(), ParamValue::Bool(false)),
     ];

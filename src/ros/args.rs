@@ -23,8 +23,9 @@ pub enum ArgsError {
     Unknown(String),
     #[error("--params-file {path}: {cause}")]
     ParamsFileIo { path: String, cause: std::io::Error },
-    #[error("--params-file {path}: {source}")]
-    ParamsFile { path: String, source: yaml::YamlError },
+    // `reason`, not `source`: the text says it once (a source would be printed again after it).
+    #[error("--params-file {path}: {reason}")]
+    ParamsFile { path: String, reason: yaml::YamlError },
 }
 
 /// What the command line asked for.
@@ -41,6 +42,9 @@ pub struct RosArgs {
     pub remaps: Vec<(String, String)>,
     /// Arguments outside `--ros-args ... --` (the node's own).
     pub other: Vec<String>,
+    /// What the parameter files' `/**` sections gave that the node does not declare, ignored as
+    /// rclcpp ignores it: one line each for the node's log.
+    pub ignored: Vec<String>,
 }
 
 enum ParamSource {
@@ -49,14 +53,16 @@ enum ParamSource {
 }
 
 /// Parse `args` (without the program name). Parameter files are read here (the node's
-/// fully qualified name selects their sections), so errors name the file.
-pub fn parse(args: &[String], default_node: &str) -> Result<RosArgs, ArgsError> {
+/// fully qualified name selects their sections), so errors name the file; `declared` says
+/// which parameter names the node has (for the names of `/**` sections).
+pub fn parse(args: &[String], default_node: &str, declared: impl Fn(&str) -> bool) -> Result<RosArgs, ArgsError> {
     let mut out = RosArgs {
         node_name: default_node.to_string(),
         namespace: "/".to_string(),
         params: Vec::new(),
         remaps: Vec::new(),
         other: Vec::new(),
+        ignored: Vec::new(),
     };
     let mut sources: Vec<ParamSource> = Vec::new();
     let mut in_ros = false;
@@ -115,14 +121,26 @@ pub fn parse(args: &[String], default_node: &str) -> Result<RosArgs, ArgsError> 
     for s in sources {
         match s {
             ParamSource::Override(n, v) => out.params.push((n, v)),
-            ParamSource::File(path) => {
-                let text = std::fs::read_to_string(&path).map_err(|cause| ArgsError::ParamsFileIo { path: path.clone(), cause })?;
-                let p = yaml::parse_params_file(&text, &fqn).map_err(|source| ArgsError::ParamsFile { path: path.clone(), source })?;
-                out.params.extend(p);
+            ParamSource::File(given) => {
+                let path = shown_path(&given);
+                let text = std::fs::read_to_string(&given).map_err(|cause| ArgsError::ParamsFileIo { path: path.clone(), cause })?;
+                let p = yaml::parse_params_file(&text, &fqn, &declared).map_err(|reason| ArgsError::ParamsFile { path: path.clone(), reason })?;
+                out.params.extend(p.params);
+                out.ignored.extend(p.ignored.into_iter().map(|n| {
+                    format!("parameter '{n}' of the /** section of {path} is not one of this node's: ignored")
+                }));
             }
         }
     }
     Ok(out)
+}
+
+/// A path as given, and where a relative one was looked for (the working folder it is relative to).
+fn shown_path(given: &str) -> String {
+    match std::env::current_dir() {
+        Ok(dir) if std::path::Path::new(given).is_relative() => format!("{given} (in {})", dir.display()),
+        _ => given.to_string(),
+    }
 }
 
 /// A valid name token, or the token back as the error.
@@ -227,6 +245,7 @@ mod tests {
                 "tail",
             ]),
             "half_car",
+            |_| true,
         )
         .unwrap();
         assert_eq!(a.fully_qualified_name(), "/car1/plant");
@@ -252,7 +271,7 @@ mod tests {
     #[test]
     fn a_remap_that_matches_nothing_is_named_with_the_likely_cause() {
         let home = std::env::var("HOME").unwrap_or_else(|_| "/root".into());
-        let a = parse(&v(&["--ros-args", "-r", &format!("{home}/road:=/road_profile"), "-r", "~/state:=/s"]), "half_car").unwrap();
+        let a = parse(&v(&["--ros-args", "-r", &format!("{home}/road:=/road_profile"), "-r", "~/state:=/s"]), "half_car", |_| true).unwrap();
         let w = a.unmatched_remaps(&["~/state", "~/road"]);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("unquoted ~") && w[0].contains("/half_car/road"), "{}", w[0]);
@@ -261,15 +280,15 @@ mod tests {
 
     #[test]
     fn refuses_bad_arguments_with_the_reason() {
-        let e = parse(&v(&["--ros-args", "-p", "front.b=150"]), "half_car").unwrap_err().to_string();
+        let e = parse(&v(&["--ros-args", "-p", "front.b=150"]), "half_car", |_| true).unwrap_err().to_string();
         assert!(e.contains("name:=value"), "{e}");
-        let e = parse(&v(&["--ros-args", "-r", "__ns:=/1bad"]), "half_car").unwrap_err().to_string();
+        let e = parse(&v(&["--ros-args", "-r", "__ns:=/1bad"]), "half_car", |_| true).unwrap_err().to_string();
         assert!(e.contains("not a valid name"), "{e}");
-        let e = parse(&v(&["--ros-args", "--bogus"]), "half_car").unwrap_err().to_string();
+        let e = parse(&v(&["--ros-args", "--bogus"]), "half_car", |_| true).unwrap_err().to_string();
         assert!(e.contains("unknown ROS argument '--bogus'"), "{e}");
-        let e = parse(&v(&["--ros-args", "--params-file", "/nonexistent.yaml"]), "half_car").unwrap_err().to_string();
+        let e = parse(&v(&["--ros-args", "--params-file", "/nonexistent.yaml"]), "half_car", |_| true).unwrap_err().to_string();
         assert!(e.contains("/nonexistent.yaml"), "{e}");
-        let a = parse(&v(&["--ros-args", "-r", "__ns:=/"]), "half_car").unwrap();
+        let a = parse(&v(&["--ros-args", "-r", "__ns:=/"]), "half_car", |_| true).unwrap();
         assert_eq!(a.fully_qualified_name(), "/half_car");
         assert_eq!(a.resolve("~/metrics"), "/half_car/metrics");
     }

@@ -31,6 +31,11 @@ use std::sync::mpsc::channel;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+/// Whether the plant declares a parameter of this name (for the `/**` sections of files).
+pub fn declares(name: &str) -> bool {
+    table::find(name).is_some()
+}
+
 /// Settings from the embedded defaults and the command line (files, then `-p`, in order).
 pub fn settings_from_args(a: &RosArgs) -> Result<PlantSettings, NodeError> {
     Ok(table::apply(&PlantSettings::default(), &a.params, Typing::Strict, false)?)
@@ -222,6 +227,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     }
     if let Some(o) = locked {
         emit(LogLine { level: if o.applied { Level::Info } else { Level::Warn }, text: o.text });
+    }
+    for text in &args.ignored {
+        emit(LogLine { level: Level::Info, text: text.clone() });
     }
     for w in args.unmatched_remaps(&TopicNames::UNRESOLVED) {
         emit(LogLine { level: Level::Warn, text: w });

@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+# The colcon install space and its sourced environment (test_colcon.py, test_launch.py).
+pytest_plugins = ["_colcon"]
 # HALF_CAR_NODE_BIN runs the tests against another build (e.g. an older commit's, to see which
 # tests fail there).
 NODE_BIN = Path(os.environ.get("HALF_CAR_NODE_BIN") or ROOT / "target" / "release" / "half_car_node")

@@ -4,31 +4,14 @@ starts it (found through the index of the sourced workspace, not through the rep
 
 import hashlib
 import os
-import subprocess
 import tomllib
 from pathlib import Path
 
-import pytest
 from catkin_pkg.package import parse_package
 
 from conftest import ROOT, NODE_BIN
 
 EXECUTABLES = ["half_car_node", "skyhook_controller"]
-
-
-@pytest.fixture(scope="module")
-def install():
-    r = subprocess.run(["bash", str(ROOT / "tests" / "colcon_ws.sh")], capture_output=True, text=True, timeout=3600)
-    assert r.returncode == 0, f"tests/colcon_ws.sh failed:\n{r.stderr[-4000:]}"
-    return Path(r.stdout.strip().splitlines()[-1])
-
-
-@pytest.fixture(scope="module")
-def sourced(install):
-    """The environment a user has after `source install/setup.bash` (on top of this one)."""
-    out = subprocess.run(["bash", "-c", f'source "{install}/setup.bash" && env -0'], capture_output=True, check=True,
-                         timeout=60).stdout
-    return dict(kv.split("=", 1) for kv in out.decode().split("\0") if "=" in kv)
 
 
 def _indexed(sourced, monkeypatch):
@@ -67,7 +50,7 @@ def test_ament_index_lists_the_package_and_its_executables(install, sourced, mon
         # The installed binary is the release build of this tree, not a stale copy.
         assert _sha256(_executable(idx, "half_car", name)) == _sha256(NODE_BIN.parent / name), name
     share = Path(idx.get_package_share_directory("half_car"))
-    for d in ["params", "launch_scripts"]:
+    for d in ["params", "launch_scripts", "launch"]:
         here = sorted(p.relative_to(ROOT / d) for p in (ROOT / d).rglob("*") if p.is_file())
         there = sorted(p.relative_to(share / d) for p in (share / d).rglob("*") if p.is_file())
         assert there == here, d

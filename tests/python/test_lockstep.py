@@ -1,4 +1,4 @@
-"""Lockstep co-simulation (sync lockstep) with a controller in rclpy, and the control services.
+"""Lockstep co-simulation (sync.mode lockstep) with a controller in rclpy, and the control services.
 
 Truth: a second run (also with a busy loop on every core), and `half_car simulate --forces`,
 the library driven offline by the forces the controller sent (no DDS, no scheduling).
@@ -17,7 +17,7 @@ from _recording import half_car
 PERIODS = 1000
 PY = sys.executable
 SKYHOOK = Path(__file__).with_name("_skyhook.py")
-LOCKSTEP = ["-p", "sync:=lockstep", "-p", "sync.period_s:=0.001", "-p", f"stop_after_s:={PERIODS * 0.001}"]
+LOCKSTEP = ["-p", "sync.mode:=lockstep", "-p", "sync.period_s:=0.001", "-p", f"stop_after_s:={PERIODS * 0.001}"]
 FIELDS = ["body_z", "body_pitch", "front_wheel_z", "rear_wheel_z", "front_node_z", "rear_node_z", "body_vz",
           "body_pitch_rate", "front_wheel_vz", "rear_wheel_vz", "front_node_vz", "rear_node_vz", "front_road_z",
           "rear_road_z", "front_actuator_force", "rear_actuator_force", "substeps"]
@@ -94,7 +94,7 @@ def test_lockstep_runs_repeat_bit_for_bit_also_under_cpu_hogs_and_equal_simulate
 def test_step_pause_resume_reset_answer_and_refuse_with_reasons(ros, start_node, tmp_path):
     from half_car_msgs.srv import Reset, Step
     from std_srvs.srv import Trigger
-    start_node("-p", "sync:=lockstep")
+    start_node("-p", "sync.mode:=lockstep")
 
     def step(periods, front=(), rear=()):
         return call(ros, Step, "/half_car/step", Step.Request(periods=periods, front_force=list(front), rear_force=list(rear)))

@@ -12,7 +12,7 @@ from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterT
 N = "/half_car"
 SOME_NAMES = ["absorber", "front.b", "front.kb", "front.cb", "rear.b", "rear.kb", "rear.cb", "speed", "road.source",
               "road.gq_n0", "road.seed", "road.amplitude", "road.frequency", "road.file", "rms_window_s", "rate_hz",
-              "publish_rate_hz", "vehicle.ms", "front.k", "record.enabled", "record.path", "sim_time", "real_time_factor"]
+              "publish_rate_hz", "vehicle.ms", "front.k", "record.enabled", "record.path", "use_sim_time", "real_time_factor"]
 
 
 def dbl(name, x):
@@ -109,7 +109,7 @@ def test_parameter_change_moves_dynamics_in_expected_direction(ros, start_node, 
     # The original suspension is linear: doubling the harmonic road amplitude doubles the
     # steady-state body acceleration (independent truth: linearity). Sim time at 10x, 2 s window.
     start_node("--params-file", "params/original.yaml", "-p", "road.source:=harmonic", "-p", "road.amplitude:=0.01",
-               "-p", "road.frequency:=1.5", "-p", "rms_window_s:=2.0", "-p", "sim_time:=true", "-p", "real_time_factor:=10.0")
+               "-p", "road.frequency:=1.5", "-p", "rms_window_s:=2.0", "-p", "use_sim_time:=true", "-p", "real_time_factor:=10.0")
     m = collect(Metrics, "/half_car/metrics", depth=1000)
     ev = collect(ParameterEvent, "/parameter_events", depth=100)
 

@@ -66,7 +66,7 @@ def test_namespace_node_name_and_remap(ros, start_node, collect):
 
 
 def test_sim_time_publishes_clock(ros, start_node, collect):
-    start_node("-p", "sim_time:=true", "-p", "real_time_factor:=5.0", "-p", "publish_rate_hz:=100.0")
+    start_node("-p", "use_sim_time:=true", "-p", "real_time_factor:=5.0", "-p", "publish_rate_hz:=100.0")
     c = collect(Clock, "/clock", depth=1000)
     m = collect(Metrics, "/half_car/metrics", depth=1000)
     d = collect(DiagnosticArray, "/diagnostics")

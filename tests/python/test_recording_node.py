@@ -22,7 +22,7 @@ def _set_front_b(ros, value):
 
 def test_sim_time_recording_equals_simulate_exactly(start_node, tmp_path):
     path = tmp_path / "det.mcap"
-    n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
+    n = start_node("-p", "use_sim_time:=true", "-p", "real_time_factor:=0.0", "-p", "publish_rate_hz:=1000.0",
                    "-p", "stop_after_s:=4.0", "-p", "road.seed:=5", "-p", "absorber:=ines",
                    "-p", f"record.path:={path}", wait=False)
     assert n.wait(stop_after_s=4.0) == 0, n.log()

@@ -35,7 +35,7 @@ def _summary(log):
 def test_every_state_arrives_at_real_time_factor_0(ros, start_node, tmp_path):
     from half_car_msgs.msg import State
     from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
-    node = start_node("-p", "lifecycle:=true", "-p", "sim_time:=true", "-p", "real_time_factor:=0.0",
+    node = start_node("-p", "lifecycle:=true", "-p", "use_sim_time:=true", "-p", "real_time_factor:=0.0",
                       "-p", f"stop_after_s:={SIM_S}")
     # Reliable, and keep-all: a keep-last reader drops its own oldest samples when its
     # callbacks fall behind, whatever the writer does (DDS reader history, not the wire).

@@ -13,20 +13,20 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 import uuid
 from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, log_progress, loop_status, spin_for, spin_until, wait_exit, wait_until
+from conftest import ROOT, STALL_S, log_progress, loop_status, spin_for, spin_until, wait_exit, wait_until
 from _recording import half_car, mcap_messages
 from diagnostic_msgs.msg import DiagnosticArray
 from half_car_msgs.msg import RoadProfile
 from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType
 from test_node_params import set_each
 
-RECORDINGS = ROOT / "recordings"
 
 
 def processes_with(marker):
@@ -54,16 +54,18 @@ class Script:
     """A launch script started as a user would from the repo root, in its own session (so that a
     Ctrl-C can be sent to its whole process group as a terminal does)."""
 
-    def __init__(self, name, *ros_args, env=None):
+    def __init__(self, name, *ros_args, env=None, cwd=ROOT):
         self.marker = "ut" + uuid.uuid4().hex[:10]   # the node name: in every command line and file name
-        self.before = set(RECORDINGS.glob("*.mcap")) if RECORDINGS.exists() else set()
+        self.recordings = Path(cwd) / "recordings"   # where the node's default recordings go: the caller's folder
+        self.before = set(self.recordings.glob("*.mcap")) if self.recordings.exists() else set()
         self.log = open(Path(os.environ.get("TMPDIR", "/tmp")) / f"{self.marker}.log", "w+")
-        self.proc = subprocess.Popen(["bash", f"launch_scripts/{name}", "-r", f"__node:={self.marker}", *ros_args],
-                                     cwd=ROOT, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True,
-                                     env={**os.environ, **(env or {})})
+        self.proc = subprocess.Popen(["bash", str(ROOT / "launch_scripts" / name), "-r", f"__node:={self.marker}",
+                                      *ros_args],
+                                     cwd=cwd, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True,
+                                     env={**os.environ, "HALF_CAR_NETNS_NAME": self.marker, **(env or {})})
 
     def files(self):
-        now = set(RECORDINGS.glob(f"*{self.marker}*.mcap")) if RECORDINGS.exists() else set()
+        now = set(self.recordings.glob(f"*{self.marker}*.mcap")) if self.recordings.exists() else set()
         return sorted(now - self.before)
 
     def output(self):
@@ -175,6 +177,43 @@ def test_host_network_script_stops_whole(script):
     assert_whole_recording(f, "", s.marker)
 
 
+def test_a_script_started_elsewhere_reads_and_writes_in_the_callers_folder(script, tmp_path):
+    # The user's own parameter file, named relative to the folder they are in; /** so that it fits
+    # the test's node name. The recording lands in that folder's recordings/, not the repo's.
+    (tmp_path / "my.yaml").write_text("/**:\n  ros__parameters:\n    speed: 17.0\n    record:\n"
+                                      "      path: mine.mcap\n")
+    s = script("plant.sh", "--params-file", "my.yaml", cwd=tmp_path)
+    assert wait_until(lambda: (tmp_path / "mine.mcap").exists() and (tmp_path / "mine.mcap").stat().st_size > 50_000,
+                      s.progress, lambda: s.proc.poll() is not None), s.output()
+    assert s.stop("sigterm") == 0, s.output()
+    assert not (ROOT / "mine.mcap").exists()
+    assert_whole_recording(tmp_path / "mine.mcap", "", s.marker)
+
+
+def test_a_ros_cli_started_later_attaches_to_the_scripts_namespace(script):
+    s = script("plant.sh")
+    s.wait_recording(1, min_bytes=50_000)
+    attach = f"{ROOT}/launch_scripts/attach.sh {s.marker} ros2 node list"
+    assert attach in s.output(), s.output()
+    # From the test's namespace the plant is out of sight; through the door it is on the graph.
+    probe = ("import rclpy, time\n"
+             "rclpy.init(); n = rclpy.create_node('attach_probe'); seen = set(); t0 = time.time()\n"
+             f"while '{s.marker}' not in seen and time.time() - t0 < {STALL_S}:\n"
+             "    rclpy.spin_once(n, timeout_sec=0.1); seen = {x for x, _ in n.get_node_names_and_namespaces()}\n"
+             "print(sorted(seen))\n")
+    p = subprocess.run(["bash", str(ROOT / "launch_scripts" / "attach.sh"), s.marker, sys.executable, "-c", probe],
+                       capture_output=True, text=True, timeout=STALL_S + 30)
+    assert p.returncode == 0 and s.marker in p.stdout, (p.stdout, p.stderr)
+    listed = subprocess.run(["bash", str(ROOT / "launch_scripts" / "attach.sh"), "--list"], capture_output=True,
+                            text=True, timeout=STALL_S)
+    assert s.marker in listed.stdout.split(), listed.stdout
+    assert s.stop("sigterm") == 0, s.output()
+    # The door closes with the namespace; a late attach says so.
+    gone = subprocess.run(["bash", str(ROOT / "launch_scripts" / "attach.sh"), s.marker, "true"], capture_output=True,
+                          text=True, timeout=STALL_S)
+    assert gone.returncode == 2 and f"namespace '{s.marker}' is not open" in gone.stderr, gone.stderr
+
+
 def clock_endpoints(ros, node_name):
     """(kind, type) of every /clock endpoint of node `node_name` (other nodes of earlier tests may
     linger in the graph until their lease ends: judge this node's own endpoints)."""
@@ -188,7 +227,7 @@ def test_clock_has_one_type_and_only_in_sim_time(ros, start_node):
     assert spin_until(ros, lambda: "/wall_plant/state" in dict(ros.get_topic_names_and_types()))
     assert clock_endpoints(ros, "wall_plant") == []
     wall.terminate()
-    start_node("-r", "__node:=sim_plant", "-p", "sim_time:=true", "-p", "real_time_factor:=1.0", fqn="/sim_plant")
+    start_node("-r", "__node:=sim_plant", "-p", "use_sim_time:=true", "-p", "real_time_factor:=1.0", fqn="/sim_plant")
     assert spin_until(ros, lambda: clock_endpoints(ros, "sim_plant") != [])
     spin_for(ros, 1.0)
     # One publisher, of the one type, and no subscription (ros2-client's spinner subscribed
@@ -229,7 +268,7 @@ def test_real_time_factor_to_zero_at_run_time_records_every_message(ros, start_n
     # Sim time paced at 1x, then as fast as possible: every State of the run is in the file, one
     # per publication period without a gap, and the node reports no loss.
     path = tmp_path / "fast.mcap"
-    n = start_node("-p", "sim_time:=true", "-p", "real_time_factor:=1.0", "-p", "publish_rate_hz:=100.0",
+    n = start_node("-p", "use_sim_time:=true", "-p", "real_time_factor:=1.0", "-p", "publish_rate_hz:=100.0",
                    "-p", f"record.path:={path}")
     # Watched through /diagnostics only (1 Hz): a State reader would pace the fast run.
     d = collect(DiagnosticArray, "/diagnostics")

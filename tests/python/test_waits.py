@@ -33,7 +33,7 @@ def test_a_log_that_only_repeats_itself_is_no_progress():
 
 def test_a_plant_that_stands_still_is_a_stall_not_a_slow_run(start_node):
     # Lockstep with no controller: the node logs every second, but its simulated time stands.
-    n = start_node("-p", "sync:=lockstep", "-p", "stop_after_s:=1.0")
+    n = start_node("-p", "sync.mode:=lockstep", "-p", "stop_after_s:=1.0")
     t0 = time.monotonic()
     with pytest.raises(AssertionError, match="made no progress for 5 s"):
         n.wait(stall_s=5.0)

@@ -132,8 +132,11 @@ pub fn load_settings(args: &PlantArgs, variant: Option<&str>) -> Result<(PlantSe
 
 /// Settings from the defaults and a parameter file's text (section of node `/half_car`).
 pub fn settings_from_params_text(text: &str) -> Result<PlantSettings> {
-    let changes = yaml::parse_params_file(text, "/half_car").map_err(|e| anyhow!(e))?;
-    table::apply(&PlantSettings::default(), &changes, Typing::Strict, false).map_err(|e| anyhow!("{e}"))
+    let file = yaml::parse_params_file(text, "/half_car", |n| table::find(n).is_some()).map_err(|e| anyhow!(e))?;
+    for n in &file.ignored {
+        eprintln!("half_car: note: ignoring '{n}' of the file's /** section: not a parameter of the plant");
+    }
+    table::apply(&PlantSettings::default(), &file.params, Typing::Strict, false).map_err(|e| anyhow!("{e}"))
 }
 
 /// The run spec of loaded settings.

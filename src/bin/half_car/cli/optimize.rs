@@ -488,7 +488,7 @@ mod tests {
         let path = std::env::temp_dir().join(format!("half_car_tuned_{}.yaml", std::process::id()));
         std::fs::write(&path, &text).unwrap();
         let ros_args = ["--ros-args".to_string(), "--params-file".to_string(), path.display().to_string()];
-        let a = half_car::ros::args::parse(&ros_args, "half_car").unwrap();
+        let a = half_car::ros::args::parse(&ros_args, "half_car", half_car::ros::node::declares).unwrap();
         let node_settings = half_car::ros::node::settings_from_args(&a).unwrap();
         std::fs::remove_file(&path).ok();
         assert_eq!(node_settings.params, s.params);
