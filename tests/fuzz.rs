@@ -213,7 +213,8 @@ fn make_yaml(rng: &mut ChaCha8Rng) -> Vec<u8> {
 fn check_yaml(b: &[u8]) {
     let text = String::from_utf8_lossy(b);
     for fqn in ["/half_car", "/car1/half_car"] {
-        let _ = yaml::parse_params_file(&text, fqn);
+        let _ = yaml::parse_params_file(&text, fqn, |_| true);
+        let _ = yaml::parse_params_file(&text, fqn, |n| n.len() % 2 == 0);
     }
 }
 

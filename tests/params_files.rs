@@ -12,7 +12,8 @@ fn load(file: &str) -> PlantSettings {
 #[test]
 fn default_yaml_is_the_embedded_defaults_and_complete() {
     let text = std::fs::read_to_string("params/default.yaml").unwrap();
-    let p = half_car::config::yaml::parse_params_file(&text, "/half_car").unwrap();
+    // Every name kept (`|_| true`): an unknown one in its /** section must count, not be ignored.
+    let p = half_car::config::yaml::parse_params_file(&text, "/half_car", |_| true).unwrap().params;
     for def in PARAMS {
         assert!(p.iter().any(|(n, _)| n == def.name), "params/default.yaml lacks {}", def.name);
     }
