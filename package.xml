@@ -17,6 +17,10 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <!-- The standard interfaces: /tf, ~/imu, ~/joint_states, robot_description. -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <!-- The services it serves: ~/pause, ~/resume (Trigger), the managed node's lifecycle services. -->
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>

@@ -6,13 +6,15 @@ controller (skyhook_controller) in the same namespace, which answers each State 
     ros2 launch half_car closed_loop.launch.py --show-args
 
 With lockstep:=true every control period waits for the controller's answer (repeatable runs,
-bit for bit); without it the plant runs on and takes each force when it arrives.
+bit for bit); without it the plant runs on and takes each force when it arrives. When either
+process ends, the launch ends the other.
 """
 
 import os
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
+from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription, RegisterEventHandler, Shutdown
+from launch.event_handlers import OnProcessExit
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
@@ -35,4 +37,7 @@ def generate_launch_description():
                               description="Controller's force limit per axle, N (a double, > 0)"),
         IncludeLaunchDescription(PythonLaunchDescriptionSource(os.path.join(here, "plant.launch.py"))),
         controller,
+        # A loop with one half is no loop: when either process ends (a refused argument, a crash,
+        # stop_after_s), the launch ends the other (SIGINT: the plant finishes its recording).
+        RegisterEventHandler(OnProcessExit(on_exit=[Shutdown(reason="a process of the closed loop ended")])),
     ])

@@ -5,8 +5,8 @@ own random road (road.seed = its number) and recording to its own file:
     ros2 launch half_car fleet.launch.py count:=5 absorber:=ines speed:=25.0
     ros2 launch half_car fleet.launch.py --show-args
 
-Every argument of plant.launch.py but namespace, node_name, road_seed and record_path is taken and
-given to every plant (the recordings are named by namespace: recordings/carN_half_car_...mcap in
+Every argument of plant.launch.py but namespace, node_name, road_seed, record_path and lockstep
+(a fleet has no controller: closed_loop.launch.py has) is taken and given to every plant (the recordings are named by namespace: recordings/carN_half_car_...mcap in
 the folder ros2 launch runs in).
 """
 
@@ -19,7 +19,8 @@ from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-PER_PLANT = {"namespace", "node_name", "road_seed", "record_path"}
+# Set per plant, or not offered: lockstep would leave every plant waiting for a controller.
+PER_PLANT = {"namespace", "node_name", "road_seed", "record_path", "lockstep"}
 
 
 def plant_arguments():
@@ -42,7 +43,8 @@ def plants(context):
     return [
         GroupAction([IncludeLaunchDescription(
             PythonLaunchDescriptionSource(os.path.join(HERE, "plant.launch.py")),
-            launch_arguments={"namespace": f"car{i}", "road_seed": str(i), "record_path": ""}.items())])
+            launch_arguments={"namespace": f"car{i}", "node_name": "half_car", "road_seed": str(i), "record_path": "",
+                              "lockstep": "false"}.items())])
         for i in range(1, count + 1)
     ]
 

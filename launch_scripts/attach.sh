@@ -9,25 +9,24 @@
 # NAME, and with only one namespace open, that one. Needs nsenter (util-linux); as non-root it
 # enters the user namespace too, as the script made it.
 set -euo pipefail
-doors="$(bash "$(dirname "${BASH_SOURCE[0]}")/../tests/netns.sh" --doors)"
-
-alive() {   # a door whose first process still runs
-  local pid
-  pid="$(cat "$1" 2>/dev/null)" || return 1
-  [[ "$pid" =~ ^[0-9]+$ ]] && [ -e "/proc/$pid/ns/net" ]
-}
+netns="$(dirname "${BASH_SOURCE[0]}")/../tests/netns.sh"
+doors="$(bash "$netns" --doors)"
+# An open door: the namespace's first process still runs (its PID, start time and network
+# namespace as the door holds them: a door left behind leads nowhere); netns.sh checks it.
+door_pid() { bash "$netns" --door-pid "$1"; }
 open_doors() {
   local d
   for d in "$doors"/*; do
-    [ -e "$d" ] || continue
-    if alive "$d"; then basename "$d"; else rm -f "$d"; fi
+    [ -f "$d" ] || continue
+    door_pid "$(basename "$d")" >/dev/null && basename "$d"
   done
+  return 0
 }
 
 if [ "${1:-}" = "--list" ]; then open_doors; exit 0; fi
 if [ "${1:-}" = "-h" ] || [ "${1:-}" = "--help" ]; then sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0; fi
 mapfile -t names < <(open_doors)
-if [ $# -gt 0 ] && [ -e "$doors/$1" ]; then
+if [ $# -gt 0 ] && [ -f "$doors/$1" ] && [[ "$1" =~ ^[A-Za-z0-9._-]+$ ]]; then
   name="$1"; shift
 elif [ $# -gt 0 ] && ! command -v "$1" >/dev/null; then
   echo "attach: namespace '$1' is not open (open now: ${names[*]:-none}; launch_scripts/attach.sh --list)" >&2
@@ -41,8 +40,7 @@ else
   echo "attach: ${#names[@]} namespaces are open: name one of: ${names[*]} (launch_scripts/attach.sh NAME COMMAND...)" >&2
   exit 2
 fi
-alive "$doors/$name" || { echo "attach: namespace '$name' has ended" >&2; exit 2; }
-pid="$(cat "$doors/$name")"
+pid="$(door_pid "$name")" || { echo "attach: namespace '$name' is not open (it has ended)" >&2; exit 2; }
 enter=(--target "$pid" --net --mount --pid)
 if [ "$(readlink "/proc/$pid/ns/user")" != "$(readlink /proc/self/ns/user)" ]; then
   enter+=(--user --preserve-credentials)

@@ -49,8 +49,8 @@ in_net() {
     exit "$rc"
   else
     export HALF_CAR_NETNS_NAME="${HALF_CAR_NETNS_NAME:-$(basename "$0" .sh)-$$}"
-    echo "launch: in the private network namespace '$HALF_CAR_NETNS_NAME'; a ROS CLI reaches it with" \
-         "$here/launch_scripts/attach.sh $HALF_CAR_NETNS_NAME ros2 node list" >&2
+    printf "launch: in the private network namespace '%s'; a ROS CLI reaches it with %q %q ros2 node list\n" \
+      "$HALF_CAR_NETNS_NAME" "$here/launch_scripts/attach.sh" "$HALF_CAR_NETNS_NAME" >&2
     exec bash "$here/tests/netns.sh" bash -c "$1" launch "${script_args[@]}"
   fi
 }

@@ -10,14 +10,47 @@
 # Usage: tests/netns.sh COMMAND [ARGS...]
 #
 # A door for a ROS CLI started later (launch_scripts/attach.sh): with HALF_CAR_NETNS_NAME=NAME
-# the namespace's first PID is kept in the file NAME of `tests/netns.sh --doors` (a folder of
-# $XDG_RUNTIME_DIR, or of ${TMPDIR:-/tmp} without it) while the namespace lives.
+# the namespace's first process is named in the file NAME of `tests/netns.sh --doors` (a folder
+# of $XDG_RUNTIME_DIR, or of ${TMPDIR:-/tmp} without it, ours alone: mode 700) while the
+# namespace lives: its PID, start time and network namespace, so that a door left behind (a
+# SIGKILL) never leads into another process's namespaces. `tests/netns.sh --door-pid NAME`
+# prints the PID of an open door (exit 1 when there is none).
 set -euo pipefail
 if [ -n "${XDG_RUNTIME_DIR:-}" ]; then doors="$XDG_RUNTIME_DIR/half_car/netns"; else doors="${TMPDIR:-/tmp}/half_car-$(id -u)/netns"; fi
 if [ "${1:-}" = "--doors" ]; then echo "$doors"; exit 0; fi
+
+valid_name() { [[ "$1" =~ ^[A-Za-z0-9._-]+$ ]] && [ "$1" != . ] && [ "$1" != .. ]; }
+# "PID START NETNS" of a live process, as a door holds it.
+identity() {
+  local stat start
+  stat="$(cat "/proc/$1/stat" 2>/dev/null)" || return 1
+  start="$(echo "${stat##*) }" | cut -d' ' -f20)"
+  echo "$1 $start $(readlink "/proc/$1/ns/net" 2>/dev/null)"
+}
+door_pid() {   # NAME: the PID behind an open door, if the very process that made it still runs
+  local want pid
+  valid_name "$1" && [ -f "$doors/$1" ] && [ ! -L "$doors/$1" ] || return 1
+  want="$(cat "$doors/$1" 2>/dev/null)" || return 1
+  pid="${want%% *}"
+  [[ "$pid" =~ ^[0-9]+$ ]] && [ "$(identity "$pid")" = "$want" ] || return 1
+  # A namespace of its own, never the caller's (the host's).
+  [ "${want##* }" != "$(readlink /proc/self/ns/net)" ] || return 1
+  echo "$pid"
+}
+if [ "${1:-}" = "--door-pid" ]; then door_pid "${2:-}"; exit; fi
+safe_dir() {   # create DIR (mode 700) or accept it only if it is ours alone and no symlink
+  local d="$1"
+  mkdir -p -m 700 "$d" 2>/dev/null || true
+  [ -d "$d" ] && [ ! -L "$d" ] && [ "$(stat -c %u "$d")" = "$(id -u)" ] && [ $(( 0$(stat -c %a "$d") & 022 )) -eq 0 ]
+}
 if [ -n "${HALF_CAR_NETNS_NAME:-}" ]; then
-  [[ "$HALF_CAR_NETNS_NAME" =~ ^[A-Za-z0-9._-]+$ ]] && [ "$HALF_CAR_NETNS_NAME" != . ] && [ "$HALF_CAR_NETNS_NAME" != .. ] || {
+  valid_name "$HALF_CAR_NETNS_NAME" || {
     echo "netns: HALF_CAR_NETNS_NAME='$HALF_CAR_NETNS_NAME': use letters, digits, '.', '_' and '-' only" >&2; exit 2; }
+  safe_dir "$(dirname "$doors")" && safe_dir "$doors" || {
+    echo "netns: cannot keep the namespace's door in $doors: it must be a folder of ours alone (not a symlink, not writable by others)" >&2; exit 2; }
+  if open_pid="$(door_pid "$HALF_CAR_NETNS_NAME")"; then
+    echo "netns: a namespace named '$HALF_CAR_NETNS_NAME' is open already (PID $open_pid): choose another HALF_CAR_NETNS_NAME" >&2; exit 2
+  fi
 fi
 prefix=()
 [ "$(id -u)" -eq 0 ] || prefix=(unshare -r)
@@ -42,7 +75,7 @@ init='set -e
     }
     stopping=0
     stop() { stopping=1; kill -TERM -1 2>/dev/null; }
-    trap stop INT TERM
+    trap stop INT TERM HUP
     "$@" &
     child=$!
     rc=0
@@ -69,19 +102,24 @@ forward() {
   read -r first _ < "/proc/$ns/task/$ns/children" 2>/dev/null || true
   if [ -n "$first" ]; then kill -TERM "$first" 2>/dev/null || true; fi
 }
-trap forward INT TERM
+# SIGHUP too (a closed terminal): the namespace stops as on Ctrl-C, recordings finished.
+trap forward INT TERM HUP
 door=""
 if [ -n "${HALF_CAR_NETNS_NAME:-}" ]; then
-  mkdir -p -m 700 "$doors"
   door="$doors/$HALF_CAR_NETNS_NAME"
+  first=""
   for _ in $(seq 1 100); do   # until unshare has forked the namespace's first process
-    first=""
     read -r first _ < "/proc/$ns/task/$ns/children" 2>/dev/null || true
-    [ -n "$first" ] && break
+    [ -n "$first" ] && [ "$(readlink "/proc/$first/ns/net")" != "$(readlink /proc/self/ns/net)" ] && break
+    first=""
     sleep 0.02
   done
-  [ -n "$first" ] && echo "$first" > "$door"
-  trap 'rm -f "$door"' EXIT
+  if [ -n "$first" ] && identity "$first" > "$door.$$" && mv -f "$door.$$" "$door"; then
+    trap 'rm -f "$door"' EXIT
+  else
+    rm -f "$door.$$"
+    echo "netns: the door '$HALF_CAR_NETNS_NAME' could not be written: attach.sh will not find this namespace" >&2
+  fi
 fi
 rc=0
 while :; do

@@ -28,13 +28,21 @@ else
   echo "setup_env: reusing $venv"
 fi
 
-# half_car_msgs for Python, built from msg/ with the ament/rosidl CMake pipeline of the wheels
-# (as colcon would run it), installed into the venv prefix. Rebuilt only when msg/ or the venv changed.
-msgs="$here/msg/half_car_msgs"
-msg_stamp="$venv/.half_car_msgs.sha256"
-msg_want="$( (cat "$stamp"; find "$msgs" -type f | sort | xargs cat) | sha256sum | cut -d' ' -f1)"
-if [ "$(cat "$msg_stamp" 2>/dev/null)" != "$msg_want" ] || ! "$venv/bin/python" -c "import half_car_msgs.msg" 2>/dev/null; then
-  echo "setup_env: building half_car_msgs for Python"
+# Interface packages for Python, built with the ament/rosidl CMake pipeline of the wheels (as colcon
+# would run it), installed into the venv prefix: half_car_msgs from msg/, and tf2_msgs (the type of
+# /tf, which the registry has no wheel of) from tests/interfaces/. Each is rebuilt only when its
+# sources or the venv changed.
+build_interfaces() {   # NAME SOURCE_DIR PYTHON_IMPORT_CHECK
+  local name="$1" src="$2" check="$3"
+  local pkg_stamp="$venv/.$name.sha256"
+  local pkg_want
+  pkg_want="$( (cat "$stamp"; find "$src" -type f | sort | xargs cat) | sha256sum | cut -d' ' -f1)"
+  if [ "$(cat "$pkg_stamp" 2>/dev/null)" = "$pkg_want" ] && "$venv/bin/python" -c "$check" 2>/dev/null; then
+    echo "setup_env: reusing $name"
+    return
+  fi
+  echo "setup_env: building $name for Python"
+  local py_inc np_inc build="$here/.cache/${name}_build"
   py_inc="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
   np_inc="$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')"
   # The wheels' exported CMake targets name the wheel builder's Python include paths.
@@ -42,20 +50,18 @@ if [ "$(cat "$msg_stamp" 2>/dev/null)" != "$msg_want" ] || ! "$venv/bin/python" 
   { grep -rlE '/opt/python/cp3[0-9]+-cp3[0-9]+' "$venv/share" --include='*.cmake' 2>/dev/null || true; } | while read -r f; do
     sed -i -E "s#/opt/python/cp3[0-9]+-cp3[0-9]+/lib/python3\.[0-9]+/site-packages/numpy/(_core|core)/include#$np_inc#g; s#/opt/python/cp3[0-9]+-cp3[0-9]+/include/python3\.[0-9]+#$py_inc#g" "$f"
   done || true  # (nothing to patch: grep finds no file and fails the pipeline)
-  build="$here/.cache/half_car_msgs_build"
   rm -rf "$build"
-  export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH"
-  cmake -S "$msgs" -B "$build" -DCMAKE_INSTALL_PREFIX="$venv" -DPython3_EXECUTABLE="$venv/bin/python" \
-    -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release >"$build.log" 2>&1 \
-    && cmake --build "$build" -j2 >>"$build.log" 2>&1 \
-    && cmake --install "$build" >>"$build.log" 2>&1 \
-    || { tail -40 "$build.log"; echo "setup_env: building half_car_msgs failed (log: $build.log)"; exit 1; }
-  "$venv/bin/python" -c "from half_car_msgs.msg import Metrics, State, RoadProfile, ActuatorForce" \
-    || { echo "setup_env: half_car_msgs built but does not import"; exit 1; }
-  echo "$msg_want" > "$msg_stamp"
-else
-  echo "setup_env: reusing half_car_msgs"
-fi
+  (export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv" PATH="$venv/bin:$PATH"
+   cmake -S "$src" -B "$build" -DCMAKE_INSTALL_PREFIX="$venv" -DPython3_EXECUTABLE="$venv/bin/python" \
+     -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release >"$build.log" 2>&1 \
+     && cmake --build "$build" -j2 >>"$build.log" 2>&1 \
+     && cmake --install "$build" >>"$build.log" 2>&1) \
+    || { tail -40 "$build.log"; echo "setup_env: building $name failed (log: $build.log)"; exit 1; }
+  "$venv/bin/python" -c "$check" || { echo "setup_env: $name built but does not import"; exit 1; }
+  echo "$pkg_want" > "$pkg_stamp"
+}
+build_interfaces half_car_msgs "$here/msg/half_car_msgs" "from half_car_msgs.msg import Metrics, State, RoadProfile, ActuatorForce"
+build_interfaces tf2_msgs "$here/tests/interfaces/tf2_msgs" "from tf2_msgs.msg import TFMessage"
 
 # The real Jazzy `ros2` CLI and `ros2 launch` (not on the package registries): installed from a
 # folder that holds them, HALF_CAR_ROS2_TOOLS=DIR with DIR/ros2cli-jazzy/install.sh and

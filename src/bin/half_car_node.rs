@@ -50,6 +50,7 @@ ROS arguments (as rclcpp takes them):
                           folder). Names of a /** section the node does not declare are
                           ignored with an info line, as rclcpp does; a named section refuses them
   -r __ns:=/NS            namespace;  -r __node:=NAME  node name (default half_car)
+  --log-level LEVEL       accepted (launch files pass it) and ignored: the node logs info and up
   -r 'FROM:=TO'           remap a topic (e.g. -r '~/road:=/road': quote it, or the shell
                           expands ~ into your home folder and the rule matches nothing)
 Environment: ROS_DOMAIN_ID (default 0).

@@ -37,8 +37,13 @@ fn run(argv: &[String]) -> Result<()> {
     if let Some(extra) = a.other.first() {
         bail!("unexpected argument '{extra}': parameters and remaps go after --ros-args (see --help)");
     }
+    // The logger name as rclcpp forms it: `car1.skyhook_controller` for /car1/skyhook_controller.
+    let logger = a.fully_qualified_name().trim_start_matches('/').replace('/', ".");
     for line in &a.ignored {
-        eprintln!("[INFO] [skyhook_controller]: {line}");
+        eprintln!("[INFO] [{logger}]: {line}");
+    }
+    for line in &a.warnings {
+        eprintln!("[WARN] [{logger}]: {line}");
     }
     let (mut c_sky, mut max_force) = (2000.0, 3000.0);
     // Vehicle geometry as the plant has it (vehicle.* parameters may be given here too).
@@ -80,7 +85,7 @@ fn run(argv: &[String]) -> Result<()> {
     let mut sub = ros_node.create_subscription::<State>(&t_state, None).map_err(|e| anyhow!("{e:?}"))?;
     let publisher = ros_node.create_publisher::<ActuatorForce>(&t_force, None).map_err(|e| anyhow!("{e:?}"))?;
     let graph = GraphWatcher::start(&context, &mut ros_node, |w| eprintln!("[WARN] {w}"))?;
-    eprintln!("[INFO] [skyhook_controller]: c_sky {c_sky} N s/m, max {max_force} N: {state_name} -> {force_name}");
+    eprintln!("[INFO] [{logger}]: c_sky {c_sky} N s/m, max {max_force} N: {state_name} -> {force_name}");
 
     let mut poll = Poll::new()?;
     poll.registry().register(&mut sub, Token(0), Interest::READABLE)?;
@@ -102,7 +107,7 @@ fn run(argv: &[String]) -> Result<()> {
             }
         }
     }
-    eprintln!("[INFO] [skyhook_controller]: stopping after {sent} commands");
+    eprintln!("[INFO] [{logger}]: stopping after {sent} commands");
     drop(publisher);
     drop(sub);
     node::leave_graph(context, ros_node, graph);
@@ -122,6 +127,7 @@ ROS arguments (as rclcpp takes them):
   -p vehicle.lf:=1.2 ...  the plant's geometry, if it is not the default vehicle
   -p use_sim_time:=true   accepted (launch files pass it): commands carry the State's stamps
   --params-file FILE      ROS 2 parameter YAML (its /** section may hold other nodes' names)
+  --log-level LEVEL       accepted (launch files pass it) and ignored
   -r __ns:=/NS  -r __node:=NAME
 Topics: half_car/state in, half_car/actuator_force out, relative to the namespace (at the root
 /half_car/state and /half_car/actuator_force); remap them as resolved names, e.g.

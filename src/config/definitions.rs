@@ -116,6 +116,20 @@ pub static PARAMS: &[ParamDef] = &[
             Ok(())
         }),
     },
+    ParamDef {
+        name: "frame_prefix",
+        affects: Affects::NONE,
+        ty: ParamType::String,
+        description: "Prefix of every tf frame the plant publishes (odom, base_link, imu_link, front_wheel, ...), so that several plants share one tf tree, e.g. car1/; empty: the namespace's (/car1 gives car1/, the root none).",
+        range: None,
+        choices: &[],
+        read_only: true,
+        get: |s| ParamValue::String(s.standard.frame_prefix.clone()),
+        set: Setter::Str(|s, v| {
+            s.standard.frame_prefix = v.to_string();
+            Ok(())
+        }),
+    },
     double!("front.b", Affects::PLANT, "Front absorber inertance b, kg (docs/model.md section 3 default 200).", phys::B, false, |s| s.params.front.b),
     double!("front.c", Affects::PLANT, "Front suspension damping cf, N s/m.", phys::C, true, |s| s.params.vehicle.front.c),
     double!("front.cb", Affects::PLANT, "Front absorber damping cb: IDES D^2-modulated, N s/m^3, range [0, 1e8]; INES linear, N s/m, range [0, 1e5].", CB_ANY, false, |s| s.params.front.cb),
@@ -124,6 +138,10 @@ pub static PARAMS: &[ParamDef] = &[
     double!("front.kt", Affects::PLANT, "Front tire stiffness ktf, N/m.", phys::KT, true, |s| s.params.vehicle.front.kt),
     double!("front.mu", Affects::PLANT, "Front unsprung mass muf, kg.", phys::MU, true, |s| s.params.vehicle.front.mu),
     boolean!("lifecycle", Affects::NONE, "Run as a managed (lifecycle) node: start unconfigured, publish nothing until ~/change_state activates it (configure, activate, deactivate, cleanup, shutdown; lifecycle_msgs services ~/change_state, ~/get_state, ~/get_available_states, ~/get_available_transitions, ~/get_transition_graph, topic ~/transition_event).", true, |s| s.lifecycle),
+    boolean!("publish.imu", Affects::NONE, "Publish sensor_msgs/Imu on ~/imu: an ideal IMU at the body's centre of mass (REP 145).", true, |s| s.standard.imu),
+    boolean!("publish.joint_states", Affects::NONE, "Publish sensor_msgs/JointState on ~/joint_states: the suspension, absorber and tyre joints of the URDF.", true, |s| s.standard.joint_states),
+    boolean!("publish.robot_description", Affects::NONE, "Publish the URDF of the half-car on robot_description (std_msgs/String, transient local), as robot_state_publisher does.", true, |s| s.standard.robot_description),
+    boolean!("publish.tf", Affects::NONE, "Publish the tf tree: /tf (odom -> base_link, the wheels, absorber nodes and contact points) and /tf_static (base_link -> imu_link).", true, |s| s.standard.tf),
     double!("publish_rate_hz", Affects::PUBLISH, "Rate of metrics and state messages, Hz (at most rate_hz).", run_limits::PUBLISH_RATE_HZ, false, |s| s.publish_rate_hz),
     double!("rate_hz", Affects::STEP.with(Affects::PACE).with(Affects::WINDOW), "Integration rate of the fixed-step loop, Hz (step 1/rate_hz).", run_limits::RATE_HZ, false, |s| s.rate_hz),
     double!("real_time_factor", Affects::PACE, "In sim time: simulated seconds per wall second; 0 runs as fast as possible.", run_limits::REAL_TIME_FACTOR, false, |s| s.real_time_factor),

@@ -113,6 +113,44 @@ pub struct PlantSettings {
     /// Run as a managed (lifecycle) node.
     pub lifecycle: bool,
     pub rt: RtSettings,
+    /// The standard interfaces: tf frame prefix and which ones are published.
+    pub standard: StandardSettings,
+}
+
+/// The standard interfaces (`interface::standard`, docs/ros_node.md "Standard interfaces").
+#[derive(Clone, Debug, PartialEq)]
+pub struct StandardSettings {
+    /// Prefix of every tf frame name (`car1/` gives `car1/base_link`); empty: the namespace's.
+    pub frame_prefix: String,
+    pub tf: bool,
+    pub imu: bool,
+    pub joint_states: bool,
+    pub robot_description: bool,
+}
+
+impl Default for StandardSettings {
+    fn default() -> Self {
+        StandardSettings { frame_prefix: String::new(), tf: true, imu: true, joint_states: true, robot_description: true }
+    }
+}
+
+/// Longest `frame_prefix`, characters.
+pub const FRAME_PREFIX_MAX: usize = 256;
+
+impl StandardSettings {
+    /// A frame prefix tf2 takes: letters, digits, `_`, `-`, `.` and `/` between names, not
+    /// starting with `/` (tf2 refuses frame ids that do).
+    pub fn check_frame_prefix(&self) -> Result<(), String> {
+        let p = &self.frame_prefix;
+        let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '/');
+        if p.chars().count() > FRAME_PREFIX_MAX || p.starts_with('/') || p.contains("//") || !p.chars().all(allowed) {
+            return Err(format!(
+                "frame_prefix '{}' is not allowed: at most {FRAME_PREFIX_MAX} letters, digits, '_', '-', '.' and '/' (not first, not doubled), e.g. car1/",
+                p.chars().take(80).collect::<String>()
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for PlantSettings {
@@ -146,6 +184,7 @@ impl Default for PlantSettings {
             sync: Default::default(),
             lifecycle: false,
             rt: RtSettings::default(),
+            standard: StandardSettings::default(),
         }
     }
 }

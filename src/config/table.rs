@@ -117,7 +117,7 @@ fn type_hint(expected: ParamType, value: &ParamValue) -> String {
 pub enum SetError {
     #[error("unknown parameter '{0}'")]
     Unknown(String),
-    #[error("unknown parameter '{old}': it is now called '{new}' (write {new}:=... or, in a parameter file, the nested form)")]
+    #[error("unknown parameter '{old}': it is now called '{new}'{}", nested_hint(new))]
     Renamed { old: String, new: &'static str },
     #[error("parameter '{name}' is {} {expected}, got {} {got} ({value}){hint}", article(expected), article(got))]
     WrongType { name: String, expected: &'static str, got: &'static str, value: String, hint: String },
@@ -332,6 +332,14 @@ pub fn find(name: &str) -> Option<&'static ParamDef> {
     PARAMS.iter().find(|p| p.name == name)
 }
 
+/// How a parameter file writes a dotted name (`sync.mode` is `sync: {mode: ...}`), for hints.
+fn nested_hint(name: &str) -> String {
+    match name.split_once('.') {
+        Some((a, b)) => format!(" (in a parameter file: {a}: {{{b}: ...}})"),
+        None => String::new(),
+    }
+}
+
 /// The name a renamed parameter has now (`sync` -> `sync.mode`), for reading old recordings.
 pub fn new_name(old: &str) -> Option<&'static str> {
     RENAMED.iter().find(|(o, _)| *o == old).map(|(_, new)| *new)
@@ -408,6 +416,7 @@ pub fn change(
     }
     next.validate()?;
     next.check_sync().map_err(|e| SetError::Invalid(Invalid::Conflict(e)))?;
+    next.standard.check_frame_prefix().map_err(|e| SetError::Invalid(Invalid::Conflict(e)))?;
     Ok(Change::between(current, &next))
 }
 
@@ -478,7 +487,12 @@ mod tests {
                 "files.load_timeout_s",
                 "files.max_bytes",
                 "files.roots",
+                "frame_prefix",
                 "lifecycle",
+                "publish.imu",
+                "publish.joint_states",
+                "publish.robot_description",
+                "publish.tf",
                 "record.enabled",
                 "record.max_bytes",
                 "record.max_duration_s",

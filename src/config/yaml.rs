@@ -25,7 +25,7 @@ pub enum YamlError {
     NoParameters(String),
     #[error("no section for node '{fqn}' (expected '{node}', '{fqn}' or '/**')")]
     NoSection { fqn: String, node: String },
-    #[error("parameter names must be strings (under '{0}')")]
+    #[error("parameter names must be strings (under {0})")]
     ParamName(String),
     #[error("'ros__parameters' must be a map")]
     ParametersNotAMap,
@@ -57,20 +57,28 @@ fn kind_of(v: &Value) -> &'static str {
 }
 
 /// Parameters for `node_fqn` (e.g. `/half_car` or `/car1/half_car`) from a parameter file's
-/// text, flattened to dotted names. Sections that match (`/**`, the bare node name, the fully
-/// qualified name) are merged in that order, later ones winning, as rclcpp does; `declared`
-/// says which names the node has, for the names of `/**` sections only.
+/// text, flattened to dotted names. Every section that matches the node is applied, in the
+/// order of the file, later ones winning, as rcl does: the fully qualified name, patterns of it
+/// (`*` one name token, `**` any number: `/**`, `/*`, `/**/half_car`), and the bare node name
+/// (in any namespace). `declared` says which names the node has, for the names of sections
+/// meant for every node (those whose last token is a wildcard): the names it lacks are left
+/// out there, as rclcpp leaves them out, and refused later everywhere else.
 pub fn parse_params_file(text: &str, node_fqn: &str, declared: impl Fn(&str) -> bool) -> Result<FileParams, YamlError> {
     let doc: Value = serde_yaml::from_str(text).map_err(|e| YamlError::Syntax(e.to_string()))?;
     let top = doc.as_mapping().ok_or(YamlError::NotAMap(kind_of(&doc)))?;
     let node_name = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
     let fqn = if node_fqn.starts_with('/') { node_fqn.to_string() } else { format!("/{node_fqn}") };
+    let tokens: Vec<&str> = fqn.split('/').filter(|t| !t.is_empty()).collect();
+    // rank 0: for every node (a wildcard last), 1: for this one.
     let rank = |key: &str| -> Option<u8> {
-        match key {
-            "/**" | "**" => Some(0),
-            k if k == node_name => Some(1),
-            k if k == fqn || k == format!("/**/{node_name}") => Some(2),
-            _ => None,
+        let pattern: Vec<&str> = key.split('/').filter(|t| !t.is_empty()).collect();
+        let for_all = matches!(pattern.last(), Some(&"*") | Some(&"**"));
+        if key == node_name {
+            Some(1)
+        } else if glob_matches(&pattern, &tokens) {
+            Some(if for_all { 0 } else { 1 })
+        } else {
+            None
         }
     };
     let mut sections: Vec<(u8, &Value)> = Vec::new();
@@ -84,7 +92,6 @@ pub fn parse_params_file(text: &str, node_fqn: &str, declared: impl Fn(&str) -> 
     if sections.is_empty() {
         return Err(YamlError::NoSection { fqn, node: node_name.to_string() });
     }
-    sections.sort_by_key(|(r, _)| *r);
     // Later sections win: keep the last value of each name, in first-seen order, with whether
     // a named section gave it.
     let mut merged: Vec<(String, ParamValue, bool)> = Vec::new();
@@ -105,12 +112,24 @@ pub fn parse_params_file(text: &str, node_fqn: &str, declared: impl Fn(&str) -> 
     })
 }
 
+/// Whether name tokens match a pattern's: `*` is one token, `**` any number (none too).
+fn glob_matches(pattern: &[&str], name: &[&str]) -> bool {
+    match (pattern.first(), name.first()) {
+        (None, None) => true,
+        (Some(&"**"), _) => glob_matches(&pattern[1..], name) || (!name.is_empty() && glob_matches(pattern, &name[1..])),
+        (Some(&"*"), Some(_)) => glob_matches(&pattern[1..], &name[1..]),
+        (Some(p), Some(n)) if p == n => glob_matches(&pattern[1..], &name[1..]),
+        _ => false,
+    }
+}
+
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, ParamValue)>) -> Result<(), YamlError> {
     let name = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
     match v {
         Value::Mapping(m) => {
             for (k, v) in m {
-                let key = k.as_str().ok_or_else(|| YamlError::ParamName(prefix.to_string()))?;
+                let at = if prefix.is_empty() { "the top of ros__parameters".to_string() } else { format!("'{prefix}'") };
+                let key = k.as_str().ok_or(YamlError::ParamName(at))?;
                 match v {
                     Value::Mapping(_) => flatten(&name(key), v, out)?,
                     scalar => out.push((name(key), scalar_value(&name(key), scalar)?)),
@@ -184,6 +203,29 @@ mod tests {
         let text = "/**:\n  ros__parameters:\n    c_sky: 1.0\nhalf_car:\n  ros__parameters:\n    c_sky: 2.0\n";
         let p = parse_params_file(text, "/half_car", declared).unwrap();
         assert_eq!((p.params, p.ignored), (vec![("c_sky".to_string(), ParamValue::Double(2.0))], vec![]));
+    }
+
+    #[test]
+    fn sections_apply_in_the_order_of_the_file_and_patterns_match_as_rcl_has_them() {
+        let speed = |text: &str, fqn: &str| match parse_params_file(text, fqn, |_| true) {
+            Ok(p) => p.params.iter().find(|(n, _)| n == "speed").map(|(_, v)| v.clone()),
+            Err(e) => panic!("{e}"),
+        };
+        let s = |x: &str, v: f64| format!("{x}:\n  ros__parameters:\n    speed: {v:?}\n");
+        // Later wins, whatever the section's kind (rcl's order).
+        assert_eq!(speed(&(s("half_car", 23.0) + &s("/**", 24.0)), "/half_car"), Some(ParamValue::Double(24.0)));
+        assert_eq!(speed(&(s("/half_car", 22.0) + &s("half_car", 23.0)), "/half_car"), Some(ParamValue::Double(23.0)));
+        // Patterns: * is one token, ** any number.
+        assert_eq!(speed(&s("/*", 1.0), "/half_car"), Some(ParamValue::Double(1.0)));
+        assert!(parse_params_file(&s("/*", 1.0), "/car1/half_car", |_| true).is_err());
+        assert_eq!(speed(&s("/*/half_car", 2.0), "/car1/half_car"), Some(ParamValue::Double(2.0)));
+        assert_eq!(speed(&s("/**/half_car", 3.0), "/a/b/half_car"), Some(ParamValue::Double(3.0)));
+        assert!(parse_params_file(&s("/**/other", 3.0), "/a/b/half_car", |_| true).is_err());
+        // A named pattern refuses what the node lacks; one for every node leaves it out.
+        let p = parse_params_file("/**/half_car:\n  ros__parameters:\n    c_sky: 1.0\n", "/half_car", |n| n == "speed").unwrap();
+        assert_eq!(p.params.len(), 1);
+        let p = parse_params_file("/*:\n  ros__parameters:\n    c_sky: 1.0\n", "/half_car", |n| n == "speed").unwrap();
+        assert_eq!((p.params.len(), p.ignored.len()), (0, 1));
     }
 
     #[test]

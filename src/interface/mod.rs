@@ -1,7 +1,7 @@
 //! The plant's interface vocabulary, without transport: the `half_car_msgs` messages and the
 //! standard ones it speaks ([`messages`]), their CDR encoding ([`cdr`]), time stamps
 //! ([`time`]), type names ([`types`]), topics and QoS ([`topics`]), the mapping between model
-//! samples and messages ([`samples`]), the ROS parameter vocabulary over the parameter table
+//! samples and messages ([`samples`]) and the standard ones (tf, Imu, JointState, URDF: [`standard`]), the ROS parameter vocabulary over the parameter table
 //! ([`parameters`]), and the tap every published or received message is copied to ([`tap`]).
 //! The ROS node (transport), the recorder and the analysis all speak it.
 
@@ -11,6 +11,7 @@ pub mod lifecycle;
 pub mod messages;
 pub mod parameters;
 pub mod samples;
+pub mod standard;
 pub mod tap;
 pub mod time;
 pub mod topics;

@@ -19,6 +19,8 @@ impl Qos {
     pub const SENSOR: Qos = Qos { reliable: false, transient_local: false, depth: 5 };
     /// Latched topics: reliable, transient local, keep last 1.
     pub const LATCHED: Qos = Qos { reliable: true, transient_local: true, depth: 1 };
+    /// `/tf` as tf2_ros's broadcaster offers it: reliable, volatile, keep last 100.
+    pub const TF: Qos = Qos { reliable: true, transient_local: false, depth: 100 };
     /// `/parameter_events` as rclcpp offers it: reliable, volatile, keep last 1000.
     pub const PARAMETER_EVENTS: Qos = Qos { reliable: true, transient_local: false, depth: 1000 };
 }
@@ -54,15 +56,25 @@ pub struct TopicNames {
     pub road_input: Arc<str>,
     /// Where the run starts again at t = 0 (`~/reset`; recorded only, not published).
     pub reset_event: Arc<str>,
+    /// The standard interfaces (`interface::standard`).
+    pub tf: Arc<str>,
+    pub tf_static: Arc<str>,
+    pub imu: Arc<str>,
+    pub joint_states: Arc<str>,
+    pub robot_description: Arc<str>,
 }
 
 impl TopicNames {
     /// The plant's topic names before resolution, as `resolve` receives them.
-    pub const UNRESOLVED: [&'static str; 8] = ["~/metrics", "~/state", "~/road", "~/actuator_force", "/diagnostics", "/clock", "~/road_input", "~/reset_event"];
+    pub const UNRESOLVED: [&'static str; 13] = [
+        "~/metrics", "~/state", "~/road", "~/actuator_force", "/diagnostics", "/clock", "~/road_input", "~/reset_event",
+        "/tf", "/tf_static", "~/imu", "~/joint_states", "robot_description",
+    ];
 
-    /// The names as the plant writes them (`~/metrics` is the node's own, `/diagnostics` and
-    /// `/clock` are global), each passed through `resolve` (the ROS name resolution and remap
-    /// rules, or any other naming). `/parameter_events` is never remapped.
+    /// The names as the plant writes them (`~/metrics` is the node's own, `/diagnostics`,
+    /// `/clock` and `/tf` are global, `robot_description` is the namespace's, as
+    /// robot_state_publisher has it), each passed through `resolve` (the ROS name resolution
+    /// and remap rules, or any other naming). `/parameter_events` is never remapped.
     pub fn resolve(resolve: impl Fn(&str) -> String) -> TopicNames {
         TopicNames {
             metrics: resolve(Self::UNRESOLVED[0]).into(),
@@ -74,6 +86,11 @@ impl TopicNames {
             parameter_events: "/parameter_events".into(),
             road_input: resolve(Self::UNRESOLVED[6]).into(),
             reset_event: resolve(Self::UNRESOLVED[7]).into(),
+            tf: resolve(Self::UNRESOLVED[8]).into(),
+            tf_static: resolve(Self::UNRESOLVED[9]).into(),
+            imu: resolve(Self::UNRESOLVED[10]).into(),
+            joint_states: resolve(Self::UNRESOLVED[11]).into(),
+            robot_description: resolve(Self::UNRESOLVED[12]).into(),
         }
     }
 
@@ -91,6 +108,11 @@ impl TopicNames {
             spec(&self.parameter_events, types::PARAMETER_EVENT, Qos::PARAMETER_EVENTS, Published),
             spec(&self.road_input, types::ROAD_INPUT, Qos::DEFAULT, Published),
             spec(&self.reset_event, types::RESET_EVENT, Qos::DEFAULT, Published),
+            spec(&self.tf, types::TF_MESSAGE, Qos::TF, Published),
+            spec(&self.tf_static, types::TF_MESSAGE, Qos::LATCHED, Published),
+            spec(&self.imu, types::IMU, Qos::DEFAULT, Published),
+            spec(&self.joint_states, types::JOINT_STATE, Qos::DEFAULT, Published),
+            spec(&self.robot_description, types::STRING, Qos::LATCHED, Published),
         ]
     }
 }

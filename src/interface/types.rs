@@ -16,6 +16,14 @@ pub const CLOCK: &str = "rosgraph_msgs/msg/Clock";
 pub const PARAMETER_EVENT: &str = "rcl_interfaces/msg/ParameterEvent";
 pub const PARAMETER: &str = "rcl_interfaces/msg/Parameter";
 pub const PARAMETER_VALUE: &str = "rcl_interfaces/msg/ParameterValue";
+pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
+pub const TRANSFORM_STAMPED: &str = "geometry_msgs/msg/TransformStamped";
+pub const TRANSFORM: &str = "geometry_msgs/msg/Transform";
+pub const VECTOR3: &str = "geometry_msgs/msg/Vector3";
+pub const QUATERNION: &str = "geometry_msgs/msg/Quaternion";
+pub const IMU: &str = "sensor_msgs/msg/Imu";
+pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
+pub const STRING: &str = "std_msgs/msg/String";
 
 /// `pkg/msg/Type` as `(pkg, Type)`, the form DDS type names are built from.
 pub fn split(full: &str) -> (&str, &str) {

@@ -52,15 +52,15 @@ pub struct HalfCarInputs {
     pub actuator: [f64; 2],
 }
 
-/// Per-axle forces at one state (model section 2).
-#[derive(Clone, Copy, Debug, Default)]
-struct AxleForces {
+/// Per-axle forces at one state (model section 2), N.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AxleForces {
     /// Suspension spring + damper (+ actuator), positive pulls the body down.
-    fs: f64,
+    pub fs: f64,
     /// Absorber branch force, carried by the inerter to the wheel.
-    fb: f64,
+    pub fb: f64,
     /// Tire force.
-    ft: f64,
+    pub ft: f64,
 }
 
 /// The half-car plant: parameters plus the equations. Cheap to copy.
@@ -136,8 +136,9 @@ impl HalfCar {
         (x[Ix::ZS] + a * x[Ix::PHI], x[Ix::VZS] + a * x[Ix::VPHI])
     }
 
+    /// The forces of axle `i` (0 front, 1 rear) at a state and inputs (model section 2).
     #[inline(always)]
-    fn axle_forces(&self, x: &HalfCarState, u: &HalfCarInputs, i: usize) -> AxleForces {
+    pub fn axle_forces(&self, x: &HalfCarState, u: &HalfCarInputs, i: usize) -> AxleForces {
         let v = &self.params.vehicle;
         let axle = if i == 0 { &v.front } else { &v.rear };
         let (zc, vc) = self.corner(x, i);

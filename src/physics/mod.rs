@@ -11,6 +11,6 @@ pub mod sdof;
 pub mod tyre;
 
 pub use absorber::{AbsorberKind, AbsorberParams};
-pub use half_car::{HalfCar, HalfCarInputs, HalfCarState, Ix, N_STATES};
+pub use half_car::{AxleForces, HalfCar, HalfCarInputs, HalfCarState, Ix, N_STATES};
 pub use params::{AxleParams, HalfCarParams, VehicleParams};
 pub use tyre::TyreContact;

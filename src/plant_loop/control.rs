@@ -310,6 +310,7 @@ impl<T: Transport> PlantLoop<T> {
         self.actuator_time = None;
         self.topic_road_fresh = self.settings.road.source == RoadSource::Topic;
         self.consecutive_faults = 0;
+        self.standard.restart();
         self.resets += 1;
         if !self.settings.sim_time {
             // Simulated time 0 is now (the run loop re-follows the system clock from here).

@@ -7,6 +7,19 @@ use crate::config::Change;
 use crate::interface::{ActuatorForce, Metrics, RoadProfile, State, Time};
 use crate::road::AnyRoad;
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
+use ros2_interfaces_jazzy_serde::sensor_msgs::msg::{Imu, JointState};
+use ros2_interfaces_jazzy_serde::tf2_msgs::msg::TFMessage;
+
+/// A message of the standard interfaces (`interface::standard`), for [`Transport::publish_standard`].
+pub enum Standard<'a> {
+    Tf(&'a TFMessage),
+    /// Once, at the first publication (transient local).
+    TfStatic(&'a TFMessage),
+    Imu(&'a Imu),
+    JointStates(&'a JointState),
+    /// Once, at the first publication (transient local): the URDF.
+    RobotDescription(&'a str),
+}
 use std::sync::atomic::AtomicU64;
 
 /// Why a wait of the loop ended.
@@ -47,6 +60,9 @@ pub trait Transport {
         Ok(())
     }
     fn publish_diagnostics(&mut self, _d: &DiagnosticArray) -> Result<(), PublishFailed> {
+        Ok(())
+    }
+    fn publish_standard(&mut self, _m: Standard<'_>) -> Result<(), PublishFailed> {
         Ok(())
     }
     /// May an input be waiting? False only when the transport's [`Transport::wait`] knows none

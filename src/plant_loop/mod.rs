@@ -26,12 +26,13 @@ mod lockstep_tests;
 pub mod refusals;
 pub mod io;
 mod publish;
+mod standard;
 pub mod road;
 mod run;
 #[cfg(test)]
 mod tests;
 
-pub use io::{sleep_to_deadline, Level, LogLine, PublishFailed, Retune, SharedClock, Transport, Undecodable, Wake};
+pub use io::{sleep_to_deadline, Level, LogLine, PublishFailed, Retune, SharedClock, Standard, Transport, Undecodable, Wake};
 pub use road::{build_road, catch_up, initial_simulation};
 pub use run::LoopStats;
 pub use control::{Answer, Command, Done, Forces, Reply, RunState, MAX_STEP_PERIODS};
@@ -107,6 +108,8 @@ pub struct PlantLoop<T: Transport> {
     road_samples: Option<Arc<RoadSamples>>,
     /// Resets (`~/reset`) so far.
     resets: u32,
+    /// The standard interfaces' frames and what they carry between publications.
+    standard: standard::StandardOut,
 }
 
 impl<T: Transport> PlantLoop<T> {
@@ -119,6 +122,7 @@ impl<T: Transport> PlantLoop<T> {
         let last_publish_index = publish_index(&settings, sim.time());
         let wall_mode = !settings.sim_time;
         let gate = (settings.sync.mode == SyncMode::Lockstep).then(|| lockstep::Gate::new(&settings));
+        let settings_standard_prefix = settings.standard.frame_prefix.clone();
         PlantLoop {
             settings,
             sim,
@@ -148,6 +152,7 @@ impl<T: Transport> PlantLoop<T> {
             gate,
             road_samples: None,
             resets: 0,
+            standard: standard::StandardOut::new(&settings_standard_prefix, name),
         }
     }
 
@@ -229,6 +234,10 @@ impl<T: Transport> PlantLoop<T> {
         let new = &self.settings;
         if a.intersects(Affects::PLANT) {
             self.sim.set_params(new.params);
+            if new.params.kind != old.params.kind {
+                // Absorber joints come or go: robot_description is published again.
+                self.standard.description_stale();
+            }
         }
         if a.intersects(Affects::STEP) {
             self.sim.set_dt(new.dt());

@@ -108,6 +108,7 @@ impl<T: Transport> PlantLoop<T> {
         errs += self.transport.publish_state(st).is_err() as u64;
         self.tap(|n| &n.metrics, types::METRICS, Some(&m.header.stamp), &m);
         errs += self.transport.publish_metrics(m).is_err() as u64;
+        errs += self.publish_standard(s, &stamp);
         if self.settings.sim_time {
             // As fast as possible, /clock goes out at most once per wall millisecond: its
             // consumers only follow time, and at 1000x real time every sample would triple the

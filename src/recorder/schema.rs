@@ -1,6 +1,7 @@
 //! ros2msg schemas for MCAP channels (rosbag2's convention): a type's .msg text followed, for
 //! every dependency (depth first, once each), by a line of 80 `=`, `MSG: pkg/Type` and that
-//! text. The standard texts are Jazzy's, written out here so that no ROS install is needed.
+//! text. The standard texts are Jazzy's, written out here (or in `standard_msgs/`, as the
+//! packages ship them) so that no ROS install is needed.
 
 use crate::interface::definitions;
 
@@ -230,6 +231,46 @@ pub const TYPES: &[MsgType] = &[
     MsgType {
         name: PARAMETER_VALUE,
         text: PARAMETER_VALUE_MSG,
+        deps: &[],
+    },
+    MsgType {
+        name: TF_MESSAGE,
+        text: include_str!("standard_msgs/tf2_msgs/TFMessage.msg"),
+        deps: &[TRANSFORM_STAMPED],
+    },
+    MsgType {
+        name: TRANSFORM_STAMPED,
+        text: include_str!("standard_msgs/geometry_msgs/TransformStamped.msg"),
+        deps: &[HEADER, TRANSFORM],
+    },
+    MsgType {
+        name: TRANSFORM,
+        text: include_str!("standard_msgs/geometry_msgs/Transform.msg"),
+        deps: &[VECTOR3, QUATERNION],
+    },
+    MsgType {
+        name: VECTOR3,
+        text: include_str!("standard_msgs/geometry_msgs/Vector3.msg"),
+        deps: &[],
+    },
+    MsgType {
+        name: QUATERNION,
+        text: include_str!("standard_msgs/geometry_msgs/Quaternion.msg"),
+        deps: &[],
+    },
+    MsgType {
+        name: IMU,
+        text: include_str!("standard_msgs/sensor_msgs/Imu.msg"),
+        deps: &[HEADER, QUATERNION, VECTOR3],
+    },
+    MsgType {
+        name: JOINT_STATE,
+        text: include_str!("standard_msgs/sensor_msgs/JointState.msg"),
+        deps: &[HEADER],
+    },
+    MsgType {
+        name: STRING,
+        text: include_str!("standard_msgs/std_msgs/String.msg"),
         deps: &[],
     },
 ];

@@ -45,6 +45,9 @@ pub struct RosArgs {
     /// What the parameter files' `/**` sections gave that the node does not declare, ignored as
     /// rclcpp ignores it: one line each for the node's log.
     pub ignored: Vec<String>,
+    /// Parameter files with no section for this node: skipped, as rclcpp skips them (one file
+    /// may serve a whole launch), and said at WARN (a misspelt node name is the usual cause).
+    pub warnings: Vec<String>,
 }
 
 enum ParamSource {
@@ -63,6 +66,7 @@ pub fn parse(args: &[String], default_node: &str, declared: impl Fn(&str) -> boo
         remaps: Vec::new(),
         other: Vec::new(),
         ignored: Vec::new(),
+        warnings: Vec::new(),
     };
     let mut sources: Vec<ParamSource> = Vec::new();
     let mut in_ros = false;
@@ -123,16 +127,51 @@ pub fn parse(args: &[String], default_node: &str, declared: impl Fn(&str) -> boo
             ParamSource::Override(n, v) => out.params.push((n, v)),
             ParamSource::File(given) => {
                 let path = shown_path(&given);
-                let text = std::fs::read_to_string(&given).map_err(|cause| ArgsError::ParamsFileIo { path: path.clone(), cause })?;
-                let p = yaml::parse_params_file(&text, &fqn, &declared).map_err(|reason| ArgsError::ParamsFile { path: path.clone(), reason })?;
+                let text = read_params_file(&given).map_err(|cause| ArgsError::ParamsFileIo { path: path.clone(), cause })?;
+                let p = match yaml::parse_params_file(&text, &fqn, &declared) {
+                    Err(reason @ yaml::YamlError::NoSection { .. }) => {
+                        out.warnings.push(format!("--params-file {path}: {reason}: nothing taken from it"));
+                        continue;
+                    }
+                    other => other.map_err(|reason| ArgsError::ParamsFile { path: path.clone(), reason })?,
+                };
                 out.params.extend(p.params);
-                out.ignored.extend(p.ignored.into_iter().map(|n| {
-                    format!("parameter '{n}' of the /** section of {path} is not one of this node's: ignored")
-                }));
+                if !p.ignored.is_empty() {
+                    // One line per file, however many (a launch-wide file may hold thousands).
+                    const SHOWN: usize = 10;
+                    let names: Vec<String> = p.ignored.iter().take(SHOWN).map(|n| format!("'{n}'")).collect();
+                    let more = if p.ignored.len() > SHOWN { format!(" and {} more", p.ignored.len() - SHOWN) } else { String::new() };
+                    let what = if p.ignored.len() == 1 { "parameter" } else { "parameters" };
+                    out.ignored.push(format!(
+                        "{what} {}{more} of the /** section of {path}: not this node's, ignored",
+                        names.join(", ")
+                    ));
+                }
             }
         }
     }
     Ok(out)
+}
+
+/// Largest parameter file read, bytes: a parameter file is a few kB; this bounds what a wrong
+/// path (a log, a device) can cost before it is refused.
+pub const PARAMS_FILE_MAX_BYTES: u64 = 16 << 20;
+
+/// A parameter file's text: a regular file (not a FIFO or device, which could block or never
+/// end) of at most [`PARAMS_FILE_MAX_BYTES`].
+fn read_params_file(path: &str) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read};
+    let f = std::fs::File::open(path)?;
+    let meta = f.metadata()?;
+    if !meta.is_file() {
+        return Err(Error::new(ErrorKind::InvalidInput, "not a regular file (a parameter file is a YAML file)"));
+    }
+    let mut text = String::new();
+    f.take(PARAMS_FILE_MAX_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > PARAMS_FILE_MAX_BYTES {
+        return Err(Error::new(ErrorKind::InvalidData, format!("larger than {PARAMS_FILE_MAX_BYTES} bytes, the most a parameter file may be")));
+    }
+    Ok(text)
 }
 
 /// A path as given, and where a relative one was looked for (the working folder it is relative to).
@@ -250,11 +289,12 @@ mod tests {
         .unwrap();
         assert_eq!(a.fully_qualified_name(), "/car1/plant");
         assert_eq!(a.other, v(&["--verbose", "tail"]));
-        // File first (the fully qualified section wins over the bare name), then -p in order.
+        // File first (its sections in the file's order, the later winning: the bare name's
+        // speed), then -p in order.
         assert_eq!(
             a.params,
             vec![
-                ("speed".into(), ParamValue::Double(20.0)),
+                ("speed".into(), ParamValue::Double(10.0)),
                 ("front.b".into(), ParamValue::Double(100.0)),
                 ("front.b".into(), ParamValue::Integer(150)),
                 ("absorber".into(), ParamValue::String("ines".into())),
@@ -288,6 +328,15 @@ mod tests {
         assert!(e.contains("unknown ROS argument '--bogus'"), "{e}");
         let e = parse(&v(&["--ros-args", "--params-file", "/nonexistent.yaml"]), "half_car", |_| true).unwrap_err().to_string();
         assert!(e.contains("/nonexistent.yaml"), "{e}");
+        // A file with no section for this node is skipped with a warning (rclcpp skips it).
+        let dir = std::env::temp_dir().join(format!("half_car_args_nosection_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("other.yaml");
+        std::fs::write(&f, "other_node:\n  ros__parameters:\n    speed: 20.0\n").unwrap();
+        let a = parse(&v(&["--ros-args", "--params-file", f.to_str().unwrap(), "-p", "speed:=3.0"]), "half_car", |_| true).unwrap();
+        assert_eq!(a.params, vec![("speed".into(), ParamValue::Double(3.0))]);
+        assert!(a.warnings.len() == 1 && a.warnings[0].contains("no section for node '/half_car'"), "{:?}", a.warnings);
+        std::fs::remove_dir_all(&dir).ok();
         let a = parse(&v(&["--ros-args", "-r", "__ns:=/"]), "half_car", |_| true).unwrap();
         assert_eq!(a.fully_qualified_name(), "/half_car");
         assert_eq!(a.resolve("~/metrics"), "/half_car/metrics");

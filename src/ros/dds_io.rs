@@ -1,5 +1,5 @@
-//! The loop's transport on DDS (ros2-client): publishers of metrics, state, `/clock` and
-//! `/diagnostics`, subscriptions of road and actuator force, and the wait that wakes on them.
+//! The loop's transport on DDS (ros2-client): publishers of metrics, state, `/clock`,
+//! `/diagnostics` and the standard interfaces, subscriptions of road and actuator force, and the wait that wakes on them.
 
 use super::input_wait::InputWaiter;
 use crate::interface::{ActuatorForce, Metrics, RoadProfile, State, Time};
@@ -11,6 +11,22 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use ros2_interfaces_jazzy_serde::diagnostic_msgs::msg::DiagnosticArray;
 use ros2_interfaces_jazzy_serde::rosgraph_msgs::msg::Clock;
+use ros2_interfaces_jazzy_serde::sensor_msgs::msg::{Imu, JointState};
+use ros2_interfaces_jazzy_serde::std_msgs::msg::String as StringMsg;
+use ros2_interfaces_jazzy_serde::tf2_msgs::msg::TFMessage;
+use crate::plant_loop::Standard;
+
+/// The publishers of the standard interfaces that are switched on (`publish.*`).
+#[derive(Default)]
+pub struct StandardPublishers {
+    pub tf: Option<Publisher<TFMessage>>,
+    /// Transient local: written once, whoever listens (a late joiner gets it).
+    pub tf_static: Option<Publisher<TFMessage>>,
+    pub imu: Option<Publisher<Imu>>,
+    pub joint_states: Option<Publisher<JointState>>,
+    /// Transient local, as `tf_static`.
+    pub robot_description: Option<Publisher<StringMsg>>,
+}
 
 impl Message for Metrics {}
 impl Message for State {}
@@ -69,6 +85,7 @@ pub struct DdsIo {
     pub(super) diagnostics: Publisher<DiagnosticArray>,
     pub(super) road: Subscription<RoadProfile>,
     pub(super) actuator: Subscription<ActuatorForce>,
+    standard: StandardPublishers,
     /// Wakes the loop when `road` or `actuator_force` has a message; `None` if it could not
     /// be set up (then inputs are taken at the next tick).
     waiter: Option<InputWaiter>,
@@ -97,13 +114,17 @@ struct Listeners {
     state: bool,
     clock: bool,
     diagnostics: bool,
+    /// `/tf`, `~/imu`, `~/joint_states`.
+    tf: bool,
+    imu: bool,
+    joint_states: bool,
 }
 
 impl Listeners {
     const RECHECK_NS: u64 = 20_000_000;
 
     fn everyone() -> Listeners {
-        Listeners { matches: None, next_check_ns: 0, metrics: true, state: true, clock: true, diagnostics: true }
+        Listeners { matches: None, next_check_ns: 0, metrics: true, state: true, clock: true, diagnostics: true, tf: true, imu: true, joint_states: true }
     }
 }
 
@@ -115,6 +136,7 @@ impl DdsIo {
         diagnostics: Publisher<DiagnosticArray>,
         road: Subscription<RoadProfile>,
         actuator: Subscription<ActuatorForce>,
+        standard: StandardPublishers,
     ) -> DdsIo {
         DdsIo {
             metrics,
@@ -123,6 +145,7 @@ impl DdsIo {
             diagnostics,
             road,
             actuator,
+            standard,
             waiter: None,
             input_signalled: false,
             listeners: Listeners::everyone(),
@@ -158,6 +181,10 @@ impl DdsIo {
         l.state = m.count(self.state.guid()) > 0;
         l.clock = self.clock.as_ref().is_some_and(|c| m.count(c.guid()) > 0);
         l.diagnostics = m.count(self.diagnostics.guid()) > 0;
+        let s = &self.standard;
+        l.tf = s.tf.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
+        l.imu = s.imu.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
+        l.joint_states = s.joint_states.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
     }
 
     /// Let the loop's wait end on the arrival of a road sample or an actuator force.
@@ -193,7 +220,7 @@ impl DdsIo {
         self.listeners.next_check_ns = 0;
         self.refresh_listeners();
         let l = &self.listeners;
-        if l.metrics || l.state || l.clock || l.diagnostics {
+        if l.metrics || l.state || l.clock || l.diagnostics || l.tf || l.imu || l.joint_states {
             std::thread::sleep(LINGER);
         }
     }
@@ -276,6 +303,18 @@ impl Transport for DdsIo {
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), PublishFailed> {
         self.refresh_listeners();
         write(&self.diagnostics, self.listeners.diagnostics, d.clone(), self.waiting())
+    }
+    fn publish_standard(&mut self, m: Standard<'_>) -> Result<(), PublishFailed> {
+        let (s, l, wait) = (&self.standard, &self.listeners, self.waiting());
+        match m {
+            Standard::Tf(m) => s.tf.as_ref().map_or(Ok(()), |p| write(p, l.tf, m.clone(), wait)),
+            Standard::TfStatic(m) => s.tf_static.as_ref().map_or(Ok(()), |p| write(p, true, m.clone(), wait)),
+            Standard::Imu(m) => s.imu.as_ref().map_or(Ok(()), |p| write(p, l.imu, m.clone(), wait)),
+            Standard::JointStates(m) => s.joint_states.as_ref().map_or(Ok(()), |p| write(p, l.joint_states, m.clone(), wait)),
+            Standard::RobotDescription(t) => {
+                s.robot_description.as_ref().map_or(Ok(()), |p| write(p, true, StringMsg { data: t.to_string() }, wait))
+            }
+        }
     }
     fn set_lossless(&mut self, lossless: bool) {
         // Paced after a change of real_time_factor: a full window drops the sample again (a

@@ -31,9 +31,10 @@ use std::sync::mpsc::channel;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Whether the plant declares a parameter of this name (for the `/**` sections of files).
+/// Whether the plant declares a parameter of this name (for the `/**` sections of files). A
+/// renamed one counts: an old file's `sync` is refused with its new name, not left out unseen.
 pub fn declares(name: &str) -> bool {
-    table::find(name).is_some()
+    table::find(name).is_some() || table::new_name(name).is_some()
 }
 
 /// Settings from the embedded defaults and the command line (files, then `-p`, in order).
@@ -113,6 +114,18 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
         (false, true) => dds_io::fast_lossless_qos(),
         (false, false) => dds_io::loop_qos(),
     };
+    let standard = {
+        let on = &settings.standard;
+        let latched = dds_io::qos(crate::interface::Qos::LATCHED);
+        let tf_qos = lq().history(ros2_client::qos::History::KeepLast { depth: 100 });
+        dds_io::StandardPublishers {
+            tf: optional_publisher(&mut node, on.tf, &names.tf, types::TF_MESSAGE, tf_qos)?,
+            tf_static: optional_publisher(&mut node, on.tf, &names.tf_static, types::TF_MESSAGE, latched.clone())?,
+            imu: optional_publisher(&mut node, on.imu, &names.imu, types::IMU, lq())?,
+            joint_states: optional_publisher(&mut node, on.joint_states, &names.joint_states, types::JOINT_STATE, lq())?,
+            robot_description: optional_publisher(&mut node, on.robot_description, &names.robot_description, types::STRING, latched)?,
+        }
+    };
     let mut io = DdsIo::new(
         node.create_publisher(&t_metrics, Some(lq())).map_err(pe)?,
         node.create_publisher(&t_state, Some(lq())).map_err(pe)?,
@@ -123,6 +136,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
         node.create_publisher(&t_diag, Some(lq())).map_err(pe)?,
         node.create_subscription(&t_road, None).map_err(se)?,
         node.create_subscription(&t_act, None).map_err(se)?,
+        standard,
     );
     let wake_error = io.wake_on_inputs().err();
     let nudge = io.nudger();
@@ -231,6 +245,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     for text in &args.ignored {
         emit(LogLine { level: Level::Info, text: text.clone() });
     }
+    for text in &args.warnings {
+        emit(LogLine { level: Level::Warn, text: text.clone() });
+    }
     for w in args.unmatched_remaps(&TopicNames::UNRESOLVED) {
         emit(LogLine { level: Level::Warn, text: w });
     }
@@ -265,10 +282,12 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     Ok(stats)
 }
 
-/// A set flag once SIGINT or SIGTERM arrives.
+/// A set flag once SIGINT, SIGTERM or SIGHUP arrives.
 pub fn stop_on_signals() -> Result<Arc<AtomicBool>, NodeError> {
     let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+    // SIGHUP too: a closed terminal or a dropped SSH session stops the node as Ctrl-C does,
+    // with its recording finished.
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|cause| NodeError::Io { what: "cannot install signal handlers", cause })?;
     }
     Ok(stop)
@@ -295,6 +314,16 @@ pub fn leave_graph(context: Context, node: Node, graph: GraphWatcher) {
     graph.stop();
     drop(node);
     drop(context);
+}
+
+/// A publisher of `name` if `on` (a standard interface switched on by `publish.*`).
+fn optional_publisher<M: ros2_client::Message>(node: &mut Node, on: bool, name: &str, type_name: &'static str, q: ros2_client::QosProfile) -> Result<Option<ros2_client::Publisher<M>>, NodeError> {
+    if !on {
+        return Ok(None);
+    }
+    let t = topic(node, name, type_name)?;
+    let p = node.create_publisher(&t, Some(q)).map_err(|e| NodeError::Dds(format!("cannot create publisher {name}: {e:?}")))?;
+    Ok(Some(p))
 }
 
 /// Create a topic by its resolved name and full type name (`pkg/msg/Type`).

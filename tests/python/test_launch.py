@@ -143,7 +143,8 @@ def test_show_args_lists_every_argument(sourced, tmp_path, file):
     shown = {line.strip().strip("'").split("'")[0] for line in r.stdout.splitlines() if line.startswith("    '")}
     want = {"plant.launch.py": set(PLANT_ARGS), "plant.launch.xml": set(PLANT_ARGS),
             "closed_loop.launch.py": set(PLANT_ARGS) | {"c_sky", "max_force"},
-            "fleet.launch.py": set(PLANT_ARGS) - {"namespace", "node_name", "road_seed", "record_path"} | {"count"}}[file]
+            "fleet.launch.py": set(PLANT_ARGS) - {"namespace", "node_name", "road_seed", "record_path", "lockstep"}
+            | {"count"}}[file]
     assert shown == want, (sorted(shown ^ want), r.stdout)
     # Every argument says what it is.
     assert r.stdout.count("(no default)") == 0 and r.stdout.count("no description") == 0, r.stdout
@@ -207,7 +208,8 @@ def test_closed_loop_launch_runs_the_controller_in_lockstep(ros, launch, tmp_pat
 
 
 def test_fleet_launch_starts_its_plants_each_on_its_road_and_recording(ros, launch, tmp_path):
-    lp = launch("fleet.launch.py", "count:=2", "absorber:=ines", "speed:=18.0")
+    # Per-plant arguments given on the command line do not reach the plants.
+    lp = launch("fleet.launch.py", "count:=2", "absorber:=ines", "speed:=18.0", "node_name:=foo", "lockstep:=true")
     appears(ros, lp, "/car1/half_car", "/car2/half_car")
     for i in (1, 2):
         got = parameters(ros, f"/car{i}/half_car")
@@ -224,6 +226,16 @@ def test_fleet_launch_starts_its_plants_each_on_its_road_and_recording(ros, laun
     for i in (1, 2):
         (f,) = rec.glob(f"car{i}_half_car_*.mcap")
         assert_whole(f, f"/car{i}/half_car/state")
+
+
+def test_closed_loop_ends_when_its_controller_cannot_start(launch):
+    # An integer gain (a double is asked for): the controller refuses and exits; the launch must
+    # not leave the plant running open loop.
+    lp = launch("closed_loop.launch.py", "c_sky:=4000", "record:=false")
+    assert wait_exit(lp.proc, lp.progress) == 0, lp.output()
+    out = lp.output()
+    assert "write 4000.0" in out and "sending signal 'SIGINT' to process[half_car_node" in out, out
+    assert processes_with(lp.marker) == [], processes_with(lp.marker)
 
 
 @pytest.mark.parametrize("count", ["0", "many", "101"])

@@ -121,14 +121,25 @@ def test_a_wildcard_section_may_carry_other_nodes_parameters_a_named_one_may_not
                       "    planner: {horizon_s: 2.0}\n")
     n = start_node("--params-file", str(shared))
     log = n.log()
-    assert re.search(r"\[INFO\].*parameter 'c_sky' of the /\*\* section of .*shared.yaml is not one of this node's: "
-                     r"ignored", log), log
+    assert re.search(r"\[INFO\].*parameters 'c_sky', 'planner.horizon_s' of the /\*\* section of .*shared.yaml: "
+                     r"not this node's, ignored", log), log
+    # An old name is not left out unseen: refused with its new name, also in a /** section.
+    old = tmp_path / "old.yaml"
+    old.write_text("/**:\n  ros__parameters:\n    sync: lockstep\n")
+    n2 = start_node("--params-file", str(old), "-r", "__node:=old_names", fqn="/old_names", wait=False)
+    assert n2.wait(running=False) == 2 and "now called 'sync.mode'" in n2.log(), n2.log()
     assert "'planner.horizon_s'" in log, log
     assert n.terminate() == 0, n.log()
     named = tmp_path / "named.yaml"
     named.write_text("half_car:\n  ros__parameters:\n    c_sky: 1500.0\n")
     n = start_node("--params-file", str(named), wait=False)
     assert n.wait(running=False) == 2 and "unknown parameter 'c_sky'" in n.log(), n.log()
+    # A file with no section for this node is skipped, as rclcpp skips it, but said at WARN.
+    other = tmp_path / "other.yaml"
+    other.write_text("/some_other_node:\n  ros__parameters:\n    speed: 3.0\n")
+    n = start_node("--params-file", str(other))
+    assert re.search(r"\[WARN\].*other.yaml: no section for node '/half_car'.*nothing taken from it", n.log()), n.log()
+    assert n.terminate() == 0, n.log()
     # The controller takes a file made for the whole launch too.
     p = subprocess.run([str(SKYHOOK), "--ros-args", "--params-file", str(shared), "-r", "__node:=probe_only", "--",
                         "--bogus"], capture_output=True, text=True, timeout=STALL_S)

@@ -133,7 +133,8 @@ def assert_whole_recording(path, namespace, node):
     assert len(states) > 10, (path, len(states))
     own = {t["topic"] for t in info["topics"] if t["count"] > 0}
     assert prefix + "state" in own and prefix + "metrics" in own, own
-    assert all(t.startswith(prefix) or t in ("/parameter_events", "/rosout", "/diagnostics", "/clock") for t in own), own
+    shared = ("/parameter_events", "/rosout", "/diagnostics", "/clock", "/tf", "/tf_static", f"{namespace}/robot_description")
+    assert all(t.startswith(prefix) or t in shared for t in own), own
     return info
 
 
@@ -212,6 +213,55 @@ def test_a_ros_cli_started_later_attaches_to_the_scripts_namespace(script):
     gone = subprocess.run(["bash", str(ROOT / "launch_scripts" / "attach.sh"), s.marker, "true"], capture_output=True,
                           text=True, timeout=STALL_S)
     assert gone.returncode == 2 and f"namespace '{s.marker}' is not open" in gone.stderr, gone.stderr
+
+
+def test_a_door_left_behind_or_taken_leads_nowhere(tmp_path):
+    env = {**os.environ, "XDG_RUNTIME_DIR": str(tmp_path)}
+    doors = tmp_path / "half_car" / "netns"
+    attach = lambda *a: subprocess.run(["bash", str(ROOT / "launch_scripts" / "attach.sh"), *a], capture_output=True,
+                                       text=True, timeout=STALL_S, env=env)
+    first = subprocess.Popen(["bash", str(ROOT / "tests" / "netns.sh"), "sleep", "60"], env={**env, "HALF_CAR_NETNS_NAME": "dup"})
+    try:
+        assert wait_until(lambda: (doors / "dup").exists(), give_up=lambda: first.poll() is not None), "no door"
+        # A second namespace of the same name is refused (it would take the first one's door).
+        second = subprocess.run(["bash", str(ROOT / "tests" / "netns.sh"), "true"], capture_output=True, text=True,
+                                timeout=STALL_S, env={**env, "HALF_CAR_NETNS_NAME": "dup"})
+        assert second.returncode == 2 and "is open already" in second.stderr, second.stderr
+        assert attach("dup", "true").returncode == 0
+    finally:
+        first.terminate()
+        first.wait(timeout=STALL_S)
+    # Doors left behind (a SIGKILL): one naming a live process of this very namespace (a PID
+    # reused), one in the old one-PID form. Neither is entered, nor listed.
+    me = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19]
+    (doors / "reused").write_text(f"{os.getpid()} {me} {os.readlink('/proc/self/ns/net')}\n")
+    (doors / "old").write_text(f"{os.getpid()}\n")
+    for name in ["reused", "old"]:
+        r = attach(name, "true")
+        assert r.returncode == 2 and f"namespace '{name}' is not open" in r.stderr, (name, r.stderr)
+    assert attach("--list").stdout.split() == []
+    r = attach("true")   # no name: the only "open" ones are stale, so none is chosen
+    assert r.returncode == 2 and "no launch script's namespace is open" in r.stderr, r.stderr
+    # A doors folder others may write to is refused, not trusted.
+    (tmp_path / "shared").mkdir(mode=0o777)
+    os.chmod(tmp_path / "shared", 0o777)
+    r = subprocess.run(["bash", str(ROOT / "tests" / "netns.sh"), "true"], capture_output=True, text=True,
+                       timeout=STALL_S, env={**env, "XDG_RUNTIME_DIR": str(tmp_path / "shared"), "HALF_CAR_NETNS_NAME": "x"})
+    assert r.returncode == 0, r.stderr   # its own half_car/ folder inside is made ours alone
+    os.chmod(tmp_path / "shared" / "half_car" / "netns", 0o777)
+    r = subprocess.run(["bash", str(ROOT / "tests" / "netns.sh"), "true"], capture_output=True, text=True,
+                       timeout=STALL_S, env={**env, "XDG_RUNTIME_DIR": str(tmp_path / "shared"), "HALF_CAR_NETNS_NAME": "x"})
+    assert r.returncode == 2 and "must be a folder of ours alone" in r.stderr, r.stderr
+
+
+def test_sighup_finishes_the_recording_as_sigterm_does(ros, start_node, tmp_path):
+    n = start_node()
+    assert wait_until(lambda: (tmp_path / "node0.mcap").exists() and (tmp_path / "node0.mcap").stat().st_size > 20_000,
+                      n.progress), n.log()
+    n.proc.send_signal(signal.SIGHUP)
+    assert n.wait(running=False) == 0, n.log()
+    rc, info = record_info(tmp_path / "node0.mcap")
+    assert rc == 0 and info["complete"] and info["crc_checked"], info
 
 
 def clock_endpoints(ros, node_name):
