@@ -48,7 +48,7 @@
     use_sim_time: false       # true: sim time, publish /clock (read-only)
     real_time_factor: 1.0     # sim time pacing; 0 = as fast as possible
     stop_after_s: 0.0         # 0 = run until stopped (read-only)
-    actuator_timeout_s: 0.1   # [s]; 0 = hold the last command
+    actuator_timeout_s: 0.25  # [s]; 0 = hold the last command; suits >= 10 Hz command streams
     actuator:
       max_force: 10000.0      # larger commands are saturated [N]
     files:                    # what road.file may name (read-only)
@@ -65,6 +65,12 @@
       inputs: actuator        # what a lockstep period waits for: actuator, road, actuator,road (read-only)
       timeout_s: 1.0          # lockstep: wall time before a missing input is reported [s]
     lifecycle: false          # managed (lifecycle) node: starts unconfigured (read-only)
+    frame_prefix: ''          # tf frame prefix, e.g. car1/; '' = the namespace's (read-only)
+    publish:                  # the standard interfaces (read-only)
+      tf: true                # /tf, /tf_static
+      imu: true               # ~/imu (sensor_msgs/Imu)
+      joint_states: true      # ~/joint_states (sensor_msgs/JointState)
+      robot_description: true # robot_description (URDF)
     record:
       enabled: true           # read-only
       path: ''                # read-only

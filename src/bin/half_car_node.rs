@@ -54,6 +54,7 @@ ROS arguments (as rclcpp takes them):
   -r 'FROM:=TO'           remap a topic (e.g. -r '~/road:=/road': quote it, or the shell
                           expands ~ into your home folder and the rule matches nothing)
 Environment: ROS_DOMAIN_ID (default 0).
-Topics: ~/metrics, ~/state (published), ~/road, ~/actuator_force (subscribed), /diagnostics, /clock (sim time).
+Topics: ~/metrics, ~/state, ~/imu, ~/joint_states, /tf, /tf_static, robot_description, /diagnostics,
+/clock (sim time) published; ~/road, ~/actuator_force subscribed (docs/ros_node.md).
 half_car_node --params-table prints the parameter table (markdown) of docs/ros_node.md.
 On exit a one-line JSON summary of the loop timing is printed to stderr.";

@@ -79,7 +79,7 @@ pub static PARAMS: &[ParamDef] = &[
         }),
     },
     double!("actuator.max_force", Affects::NONE, "Largest actuator force per axle, N: a larger command is saturated to it (and counted as actuator_saturated).", run_limits::MAX_ACTUATOR_FORCE, false, |s| s.limits.max_actuator_force),
-    double!("actuator_timeout_s", Affects::NONE, "Actuator force falls back to zero when no ActuatorForce arrived for this long, s (0: hold forever).", run_limits::ACTUATOR_TIMEOUT_S, false, |s| s.actuator_timeout_s),
+    double!("actuator_timeout_s", Affects::NONE, "Actuator force falls back to zero when no ActuatorForce arrived for this long of simulated time, s (0: hold forever); each timeout is counted (actuator_timed_out), logged and makes /diagnostics WARN. The default suits command streams of 10 Hz and faster (2.5 periods at 10 Hz).", run_limits::ACTUATOR_TIMEOUT_S, false, |s| s.actuator_timeout_s),
     ParamDef {
         name: "files.load_timeout_s",
         affects: Affects::NONE,
@@ -120,7 +120,7 @@ pub static PARAMS: &[ParamDef] = &[
         name: "frame_prefix",
         affects: Affects::NONE,
         ty: ParamType::String,
-        description: "Prefix of every tf frame the plant publishes (odom, base_link, imu_link, front_wheel, ...), so that several plants share one tf tree, e.g. car1/; empty: the namespace's (/car1 gives car1/, the root none).",
+        description: "Prefix of every tf frame the plant publishes (odom, base_link, imu_link, front_wheel, ...), so that several plants share one tf tree: names each ended by /, e.g. car1/ or fleet/car1/; empty: the namespace's (/car1 gives car1/, the root none).",
         range: None,
         choices: &[],
         read_only: true,

@@ -138,15 +138,21 @@ impl Default for StandardSettings {
 pub const FRAME_PREFIX_MAX: usize = 256;
 
 impl StandardSettings {
-    /// A frame prefix tf2 takes: letters, digits, `_`, `-`, `.` and `/` between names, not
-    /// starting with `/` (tf2 refuses frame ids that do).
+    /// A frame prefix tf2 takes: names of letters, digits, `_`, `-`, `.`, each ended by `/`
+    /// (`car1/`: a prefix is glued to the frame name, and `car1base_link` was never meant), none
+    /// empty, `.` or `..`, not starting with `/` (tf2 refuses frame ids that do).
     pub fn check_frame_prefix(&self) -> Result<(), String> {
         let p = &self.frame_prefix;
+        if p.is_empty() {
+            return Ok(());
+        }
         let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '/');
-        if p.chars().count() > FRAME_PREFIX_MAX || p.starts_with('/') || p.contains("//") || !p.chars().all(allowed) {
+        let names_ok = p.trim_end_matches('/').split('/').all(|n| !n.is_empty() && n != "." && n != "..");
+        if p.chars().count() > FRAME_PREFIX_MAX || !p.ends_with('/') || !names_ok || !p.chars().all(allowed) {
+            // Shown escaped: the value may hold anything (control characters, a megabyte).
+            let shown: String = p.chars().take(80).flat_map(char::escape_debug).collect();
             return Err(format!(
-                "frame_prefix '{}' is not allowed: at most {FRAME_PREFIX_MAX} letters, digits, '_', '-', '.' and '/' (not first, not doubled), e.g. car1/",
-                p.chars().take(80).collect::<String>()
+                "frame_prefix '{shown}' is not allowed: names of letters, digits, '_', '-' and '.' (not . or ..), each followed by '/', at most {FRAME_PREFIX_MAX} characters, e.g. car1/ or fleet/car1/"
             ));
         }
         Ok(())
@@ -173,7 +179,9 @@ impl Default for PlantSettings {
             sim_time: false,
             real_time_factor: 1.0,
             stop_after_s: 0.0,
-            actuator_timeout_s: 0.1,
+            // 2.5 periods of a 10 Hz command stream: its jitter (gaps of 0.1018 s were seen)
+            // does not drop the force between commands.
+            actuator_timeout_s: 0.25,
             status_period_s: 5.0,
             record_enabled: true,
             record_path: String::new(),

@@ -27,7 +27,9 @@ pub struct Frames {
     pub odom: String,
     pub base_link: String,
     pub imu_link: String,
-    /// Per axle (front, rear): the wheel centre, the absorber node and the tyre's contact point.
+    /// Per axle (front, rear): the wheel centre, the absorber node and the tyre's contact point
+    /// (`front_absorber_node`: the joint is `front_absorber`, and SDFormat wants link and joint
+    /// names apart).
     pub wheel: [String; 2],
     pub absorber: [String; 2],
     pub contact: [String; 2],
@@ -41,7 +43,7 @@ impl Frames {
             base_link: f("base_link"),
             imu_link: f("imu_link"),
             wheel: [f("front_wheel"), f("rear_wheel")],
-            absorber: [f("front_absorber"), f("rear_absorber")],
+            absorber: [f("front_absorber_node"), f("rear_absorber_node")],
             contact: [f("front_contact"), f("rear_contact")],
         }
     }
@@ -179,6 +181,26 @@ pub fn joint_state_message(plant: &HalfCar, stamp: &Time, x: &HalfCarState, u: &
     j
 }
 
+/// The URDF joints' effort limit, N: the largest `actuator.max_force` there may be.
+const EFFORT_LIMIT_N: f64 = crate::config::settings::limits::MAX_ACTUATOR_FORCE.max;
+/// Width of a wheel (display), m.
+const WHEEL_WIDTH_M: f64 = 0.2;
+
+/// A wheel's inertia about a diameter: a solid cylinder of radius `WHEEL_RADIUS_M`, width
+/// `WHEEL_WIDTH_M`.
+fn wheel_i_across(m: f64) -> f64 {
+    m * (3.0 * WHEEL_RADIUS_M.powi(2) + WHEEL_WIDTH_M.powi(2)) / 12.0
+}
+
+/// Roll and yaw inertias for a body whose pitch inertia is the model's `i_phi`: those of a box
+/// of the body's size, moved as little as needed for a physical tensor (each principal moment
+/// at most the sum of the others; simulators that read the URDF check it).
+fn body_roll_yaw_inertia(ixx_box: f64, iyy: f64, izz_box: f64) -> (f64, f64) {
+    let izz = izz_box.max(iyy - ixx_box).min(ixx_box + iyy);
+    let ixx = ixx_box.min(iyy + izz);
+    (ixx, izz)
+}
+
 /// Escape text for an XML attribute.
 fn xml(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
@@ -197,9 +219,10 @@ pub fn urdf(params: &HalfCarParams, frames: &Frames, robot_name: &str, ros2_cont
     // roll and yaw inertias are the box's (the half-car has no roll or yaw).
     let (w, h) = (1.6, 0.3);
     let box_i = |a: f64, b: f64| v.ms * (a * a + b * b) / 12.0;
+    let (ixx, izz) = body_roll_yaw_inertia(box_i(w, h), v.i_phi, box_i(length, w));
     s += &format!(
         "  <link name=\"{}\">\n    <inertial><mass value=\"{:?}\"/><inertia ixx=\"{:?}\" ixy=\"0\" ixz=\"0\" iyy=\"{:?}\" iyz=\"0\" izz=\"{:?}\"/></inertial>\n    <visual><origin xyz=\"{:?} 0 0\"/><geometry><box size=\"{:?} {w:?} {h:?}\"/></geometry></visual>\n  </link>\n",
-        xml(&frames.base_link), v.ms, box_i(w, h), v.i_phi, box_i(length, w), 0.5 * (v.lf - v.lr), length
+        xml(&frames.base_link), v.ms, ixx, v.i_phi, izz, 0.5 * (v.lf - v.lr), length
     );
     s += &format!("  <link name=\"{}\"/>\n", xml(&frames.imu_link));
     s += &format!(
@@ -212,7 +235,7 @@ pub fn urdf(params: &HalfCarParams, frames: &Frames, robot_name: &str, ros2_cont
         let (axle, arm) = axles[i];
         let prismatic = |name: &str, parent: &str, child: &str, xyz: String| {
             format!(
-                "  <joint name=\"{name}\" type=\"prismatic\"><parent link=\"{}\"/><child link=\"{}\"/><origin xyz=\"{xyz}\"/><axis xyz=\"0 0 -1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1e6\" velocity=\"100\"/></joint>\n",
+                "  <joint name=\"{name}\" type=\"prismatic\"><parent link=\"{}\"/><child link=\"{}\"/><origin xyz=\"{xyz}\"/><axis xyz=\"0 0 -1\"/><limit lower=\"-1\" upper=\"1\" effort=\"{EFFORT_LIMIT_N:?}\" velocity=\"100\"/></joint>\n",
                 xml(parent),
                 xml(child)
             )
@@ -221,9 +244,9 @@ pub fn urdf(params: &HalfCarParams, frames: &Frames, robot_name: &str, ros2_cont
             "  <link name=\"{}\">\n    <inertial><mass value=\"{:?}\"/><inertia ixx=\"{:?}\" ixy=\"0\" ixz=\"0\" iyy=\"{:?}\" iyz=\"0\" izz=\"{:?}\"/></inertial>\n    <visual><origin rpy=\"1.5707963267948966 0 0\"/><geometry><cylinder radius=\"{WHEEL_RADIUS_M:?}\" length=\"0.2\"/></geometry></visual>\n  </link>\n",
             xml(&frames.wheel[i]),
             axle.mu,
-            0.25 * axle.mu * WHEEL_RADIUS_M.powi(2),
+            wheel_i_across(axle.mu),
             0.5 * axle.mu * WHEEL_RADIUS_M.powi(2),
-            0.25 * axle.mu * WHEEL_RADIUS_M.powi(2)
+            wheel_i_across(axle.mu)
         );
         s += &prismatic(SUSPENSION_JOINTS[i], &frames.base_link, &frames.wheel[i], format!("{arm:?} 0 {:?}", -RIDE_HEIGHT_M));
         if params.kind.has_node() {
@@ -236,4 +259,35 @@ pub fn urdf(params: &HalfCarParams, frames: &Frames, robot_name: &str, ros2_cont
     s += ros2_control;
     s += "</robot>\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_body_inertia_is_physical_for_any_vehicle() {
+        for ms in [10.0, 690.0, 20000.0] {
+            for i_phi in [1.0, 1222.0, 1e5] {
+                for length in [0.1, 2.8, 20.0] {
+                    let box_i = |a: f64, b: f64| ms * (a * a + b * b) / 12.0;
+                    let (ixx, izz) = body_roll_yaw_inertia(box_i(1.6, 0.3), i_phi, box_i(length, 1.6));
+                    let (a, b, c) = (ixx, i_phi, izz);
+                    assert!(a > 0.0 && c > 0.0, "{ms} {i_phi} {length}");
+                    let tol = 1e-12 * (a + b + c);
+                    assert!(a <= b + c + tol && b <= a + c + tol && c <= a + b + tol, "{a} {b} {c}");
+                }
+            }
+        }
+        // A box that is already physical with the model's i_phi is left as it is.
+        assert_eq!(body_roll_yaw_inertia(600.0, 1000.0, 700.0), (600.0, 700.0));
+    }
+
+    #[test]
+    fn frame_names_take_the_prefix() {
+        let f = Frames::new(&Frames::default_prefix("/car1"));
+        assert_eq!((f.odom.as_str(), f.absorber[1].as_str()), ("car1/odom", "car1/rear_absorber_node"));
+        assert_eq!(Frames::default_prefix("/"), "");
+        assert_eq!(Frames::default_prefix("/a/b"), "a/b/");
+    }
 }

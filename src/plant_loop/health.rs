@@ -158,10 +158,16 @@ pub struct Snapshot<'a> {
     pub extra: (Vec<(&'static str, String)>, Option<String>),
 }
 
+/// Overruns a window may have and still be OK, as a fraction of its deadlines (ticks and
+/// overruns): an ordinary shared machine overruns now and then, and a level that is WARN
+/// nearly always says nothing. More than this is WARN; every overrun is in the values.
+pub const OVERRUN_TOLERANCE: f64 = 0.05;
+
 /// The DiagnosticArray of one window. Level: ERROR for a window with an integration fault, a
 /// reset of the plant or messages the recorder lost, or while the recorder is stopped; WARN
-/// for a window with overruns or refused inputs, or once a `file` road has ended; OK otherwise
-/// (back to OK once healthy).
+/// for a window with refused inputs or actuator timeouts, overruns beyond
+/// [`OVERRUN_TOLERANCE`], a stalled lockstep period, or once a `file` road has ended; OK
+/// otherwise (back to OK once healthy).
 pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCounts) -> DiagnosticArray {
     window.lateness_ns.sort_unstable();
     window.period_ns.sort_unstable();
@@ -212,8 +218,11 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCou
         (DiagnosticStatus::ERROR, format!("recording stopped: {}", c.sink_error))
     } else if w.dropped > 0 {
         (DiagnosticStatus::ERROR, format!("the recorder lost {} messages in the last window (queue full)", w.dropped))
-    } else if w.overruns > 0 || w.rejected > 0 {
-        (DiagnosticStatus::WARN, format!("{} overruns, {} rejected inputs in the last window", w.overruns, w.rejected))
+    } else if w.rejected > 0 {
+        (DiagnosticStatus::WARN, format!("{} rejected inputs (or actuator timeouts) in the last window, {} overruns", w.rejected, w.overruns))
+    } else if w.overruns as f64 > OVERRUN_TOLERANCE * (window.lateness_ns.len() as u64 + w.overruns) as f64 {
+        let deadlines = window.lateness_ns.len() as u64 + w.overruns;
+        (DiagnosticStatus::WARN, format!("{} overruns of {deadlines} deadlines in the last window (tolerance {} %)", w.overruns, OVERRUN_TOLERANCE * 100.0))
     } else if let Some(warning) = &snap.extra.1 {
         (DiagnosticStatus::WARN, warning.clone())
     } else if let Some(end) = c.road_file_ended_at_s {
@@ -237,6 +246,36 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCou
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overruns_within_tolerance_are_values_and_refusals_warn() {
+        let counters = Counters::default();
+        let level = |overruns: u64, rejected: u64| {
+            let snap = Snapshot {
+                hardware_id: "h",
+                name: "n",
+                mode: "wall clock",
+                sim_time: 1.0,
+                rate_hz: 1000.0,
+                drift_s: None,
+                real_time_factor: 1.0,
+                counters: &counters,
+                extra: (Vec::new(), None),
+            };
+            let mut w = Window::default();
+            for _ in 0..100 {
+                w.push(1000, Some(1_000_000));
+            }
+            let d = report(Header::default(), &snap, &mut w, WindowCounts { overruns, rejected, ..Default::default() });
+            (d.status[0].level, d.status[0].message.clone())
+        };
+        assert_eq!(level(0, 0).0, DiagnosticStatus::OK);
+        assert_eq!(level(5, 0).0, DiagnosticStatus::OK, "5 of 105 deadlines: within 5 %");
+        let (l, m) = level(6, 0);
+        assert!(l == DiagnosticStatus::WARN && m.contains("6 overruns of 106 deadlines"), "{m}");
+        let (l, m) = level(0, 1);
+        assert!(l == DiagnosticStatus::WARN && m.contains("1 rejected"), "{m}");
+    }
 
     #[test]
     fn histogram_quantiles_match_sorted_samples() {

@@ -39,6 +39,15 @@ impl<T: Transport> PlantLoop<T> {
             None => true,
             Some(t0) => timeout > 0.0 && self.sim.time() - t0 > timeout,
         };
+        if expired && self.actuator_time.is_some() {
+            // Said (counted, logged, /diagnostics WARN) once per silence: the force stays zero
+            // until the next command.
+            let (t, f) = (self.sim.time(), self.actuator);
+            self.counters.refusals.note(Refusal::ActuatorTimedOut, || {
+                format!("no ActuatorForce for {timeout} s (actuator_timeout_s) at t = {t:.3} s: [{} {}] N dropped to 0", f[0], f[1])
+            });
+            self.actuator_time = None;
+        }
         self.sim.set_actuator(if expired { [0.0; 2] } else { self.actuator });
         accepted
     }

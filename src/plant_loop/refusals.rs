@@ -33,6 +33,9 @@ pub enum Refusal {
     /// In lockstep, a force stamped other than the period that waits (a late or a repeated
     /// answer): not used.
     ActuatorNotAwaited,
+    /// No ActuatorForce for `actuator_timeout_s`: the held force dropped to zero (once per
+    /// silence, not per step).
+    ActuatorTimedOut,
 }
 
 impl Refusal {
@@ -52,6 +55,7 @@ impl Refusal {
         Refusal::ActuatorUndecodable,
         Refusal::ActuatorSaturated,
         Refusal::ActuatorNotAwaited,
+        Refusal::ActuatorTimedOut,
     ];
 
     /// Its `/diagnostics` key.
@@ -72,12 +76,21 @@ impl Refusal {
             Refusal::ActuatorUndecodable => "actuator_rejected_undecodable",
             Refusal::ActuatorSaturated => "actuator_saturated",
             Refusal::ActuatorNotAwaited => "actuator_not_awaited",
+            Refusal::ActuatorTimedOut => "actuator_timed_out",
         }
     }
 
     /// A road sample (not an actuator force), refused (not saturated or ignored).
     pub fn is_road_rejection(self) -> bool {
-        !matches!(self, Refusal::RoadNotTopic | Refusal::ActuatorNonFinite | Refusal::ActuatorUndecodable | Refusal::ActuatorSaturated | Refusal::ActuatorNotAwaited)
+        !matches!(
+            self,
+            Refusal::RoadNotTopic
+                | Refusal::ActuatorNonFinite
+                | Refusal::ActuatorUndecodable
+                | Refusal::ActuatorSaturated
+                | Refusal::ActuatorNotAwaited
+                | Refusal::ActuatorTimedOut
+        )
     }
 
     fn index(self) -> usize {
@@ -86,7 +99,7 @@ impl Refusal {
 }
 
 /// How many kinds of refusal there are.
-const N_KINDS: usize = 15;
+const N_KINDS: usize = 16;
 
 /// Counts per kind since start and since the last report, with an example of each.
 #[derive(Clone, Debug, Default)]

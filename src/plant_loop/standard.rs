@@ -13,9 +13,11 @@ pub(super) struct StandardOut {
     frames: Frames,
     /// Name of the robot in the URDF: the node's.
     robot: String,
-    /// tf_static and robot_description went out (transient local: once, again after a change
-    /// of the absorber variant).
-    statics_sent: bool,
+    /// tf_static went out (transient local: once).
+    static_sent: bool,
+    /// robot_description went out (transient local: once, again after a change of the absorber
+    /// variant, whose joints differ).
+    description_sent: bool,
     /// Distance travelled at `speed` since t = 0 (odom x), m.
     x_m: f64,
     /// Time and road heights of the last publication.
@@ -27,7 +29,7 @@ impl StandardOut {
     pub(super) fn new(frame_prefix: &str, fqn: &str) -> StandardOut {
         let (namespace, node) = fqn.rsplit_once('/').unwrap_or(("", fqn));
         let prefix = if frame_prefix.is_empty() { Frames::default_prefix(namespace) } else { frame_prefix.to_string() };
-        StandardOut { frames: Frames::new(&prefix), robot: node.to_string(), statics_sent: false, x_m: 0.0, last: None }
+        StandardOut { frames: Frames::new(&prefix), robot: node.to_string(), static_sent: false, description_sent: false, x_m: 0.0, last: None }
     }
 
     /// A reset starts the run again at t = 0: odom's x from 0 too.
@@ -37,7 +39,7 @@ impl StandardOut {
     }
 
     pub(super) fn description_stale(&mut self) {
-        self.statics_sent = false;
+        self.description_sent = false;
     }
 }
 
@@ -57,19 +59,18 @@ impl<T: Transport> PlantLoop<T> {
         }
         out.last = Some((s.t, s.inputs.road));
         let mut errs = 0;
-        if !self.standard.statics_sent {
-            self.standard.statics_sent = true;
-            if on.tf {
-                let m = standard::tf_static_message(&self.standard.frames, stamp);
-                self.tap(|n| &n.tf_static, types::TF_MESSAGE, Some(stamp), &m);
-                errs += self.transport.publish_standard(Standard::TfStatic(&m)).is_err() as u64;
-            }
-            if on.robot_description {
-                let urdf = standard::urdf(&self.settings.params, &self.standard.frames, &self.standard.robot, "");
-                let m = StringMsg { data: urdf };
-                self.tap(|n| &n.robot_description, types::STRING, Some(stamp), &m);
-                errs += self.transport.publish_standard(Standard::RobotDescription(&m.data)).is_err() as u64;
-            }
+        if on.tf && !self.standard.static_sent {
+            self.standard.static_sent = true;
+            let m = standard::tf_static_message(&self.standard.frames, stamp);
+            self.tap(|n| &n.tf_static, types::TF_MESSAGE, Some(stamp), &m);
+            errs += self.transport.publish_standard(Standard::TfStatic(&m)).is_err() as u64;
+        }
+        if on.robot_description && !self.standard.description_sent {
+            self.standard.description_sent = true;
+            let urdf = standard::urdf(&self.settings.params, &self.standard.frames, &self.standard.robot, "");
+            let m = StringMsg { data: urdf };
+            self.tap(|n| &n.robot_description, types::STRING, Some(stamp), &m);
+            errs += self.transport.publish_standard(Standard::RobotDescription(&m.data)).is_err() as u64;
         }
         let frames = &self.standard.frames;
         if on.tf {

@@ -55,6 +55,9 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
     pub = ros.create_publisher(ActuatorForce, "/half_car/actuator_force", reliable())
     s = collect(State, "/half_car/state", depth=1000)
     m = collect(Metrics, "/half_car/metrics", depth=1000)
+    from diagnostic_msgs.msg import DiagnosticArray
+    from conftest import counted, loop_values
+    diag = collect(DiagnosticArray, "/diagnostics")
     try:
         assert spin_until(ros, lambda: pub.get_subscription_count() > 0)
         f = 900.0
@@ -95,6 +98,10 @@ def test_actuator_force_moves_body_and_times_out(ros, start_node, collect):
                           lambda: stamp_s(s.msgs[-1].header.stamp) > t_sent + 5.0), "the force did not time out"
         zero = next(x for x in s.msgs if x.front_actuator_force == 0.0 and stamp_s(x.header.stamp) > t_sent)
         assert stamp_s(zero.header.stamp) - t_sent >= 0.5 - 0.011, stamp_s(zero.header.stamp) - t_sent
+        # The timeout is said: counted once (one silence, not once per step), WARN.
+        assert counted(ros, diag, "actuator_timed_out", 1) == 1
+        first = next(a for a in diag.msgs if int(loop_values(a).get("actuator_timed_out", "0")) > 0)
+        assert first.status[0].level in (1, b"\x01"), (first.status[0].level, first.status[0].message)
     finally:
         ros.destroy_publisher(pub)
 

@@ -63,6 +63,10 @@ def params(ros, fqn, *names):
             for n, v in zip(names, r.values)}
 
 
+def p_iphi(ros):
+    return params(ros, "/half_car", "vehicle.i_phi")["vehicle.i_phi"]
+
+
 def by_stamp(msgs, stamp_of=lambda m: m.header.stamp):
     return {(stamp_of(m).sec, stamp_of(m).nanosec): m for m in msgs}
 
@@ -104,6 +108,10 @@ def test_tf_imu_and_joint_states_equal_the_state_at_the_same_stamp(ros, start_no
     assert all(urdf.axis(j) == [0.0, 0.0, -1.0] for j in want_joints)
     assert (urdf.mass("base_link"), urdf.mass("front_wheel"), urdf.mass("rear_wheel")) == \
         (p["vehicle.ms"], p["front.mu"], p["rear.mu"])
+    inertia = {k: float(v) for k, v in urdf.links["base_link"].find("inertial/inertia").attrib.items()}
+    ixx, iyy, izz = inertia["ixx"], inertia["iyy"], inertia["izz"]
+    assert iyy == p_iphi(ros) and ixx <= iyy + izz and iyy <= ixx + izz and izz <= ixx + iyy, inertia
+    assert not set(urdf.links) & set(urdf.joints), set(urdf.links) & set(urdf.joints)
     ride = -urdf.origin("front_suspension")[2]
     radius = -urdf.origin("front_tyre")[2]
     assert urdf.origin("front_suspension")[0] == p["vehicle.lf"] and urdf.origin("rear_suspension")[0] == -p["vehicle.lr"]
@@ -144,8 +152,8 @@ def test_tf_imu_and_joint_states_equal_the_state_at_the_same_stamp(ros, start_no
                                       "rear_suspension": ("base_link", "rear_wheel"),
                                       "front_tyre": ("front_wheel", "front_contact"),
                                       "rear_tyre": ("rear_wheel", "rear_contact"),
-                                      **({"front_absorber": ("base_link", "front_absorber"),
-                                          "rear_absorber": ("base_link", "rear_absorber")} if node_joints else {})}.items():
+                                      **({"front_absorber": ("base_link", "front_absorber_node"),
+                                          "rear_absorber": ("base_link", "rear_absorber_node")} if node_joints else {})}.items():
             f = frames[child]
             assert f.header.frame_id == parent
             o = urdf.origin(name)
@@ -153,7 +161,7 @@ def test_tf_imu_and_joint_states_equal_the_state_at_the_same_stamp(ros, start_no
             want = [o[0], o[1], o[2] - ext[name]]
             assert max(abs(a - w) for a, w in zip(got, want)) < TOL, (name, got, want)
         assert set(frames) == {"base_link", "front_wheel", "rear_wheel", "front_contact", "rear_contact",
-                               *node_joints}
+                               *[f"{j}_node" for j in node_joints]}
         # JointState: positions = extensions; suspension effort = actuator - spring - damper (N,
         # positive extends: the actuator's sign).
         pos = dict(zip(j.name, j.position))
@@ -220,7 +228,7 @@ def test_an_explicit_frame_prefix_and_the_switches(ros, start_node):
     assert ros.get_publishers_info_by_topic("/switched/imu") == []
     assert ros.get_publishers_info_by_topic("/switched/joint_states") == []
     assert n.terminate() == 0
-    for bad in ["/abs/", "a b/", "x" * 300, "a//b"]:
+    for bad in ["/abs/", "a b/", "x" * 300 + "/", "a//b/", "car1", "../", "a/./"]:
         n = start_node("-p", f"frame_prefix:={bad}", wait=False)
         assert n.wait(running=False) == 2 and "frame_prefix" in n.log(), n.log()
 
