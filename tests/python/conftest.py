@@ -117,6 +117,24 @@ def log_progress(text, running=True):
     return (status[-1] if status else None, kinds) if running else kinds
 
 
+def processes_with(marker, place="cmdline"):
+    """(pid, command line) of every live process (not this one, no zombie) whose command line,
+    or with place="environ" whose environment, holds `marker`."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit() or int(d.name) == os.getpid():
+            continue
+        try:
+            where = (d / place).read_bytes()
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if marker.encode() in where and state != "Z":
+            found.append((int(d.name), cmd.strip()))
+    return found
+
+
 def cpu_ticks(pid):
     """CPU time a process has used so far (clock ticks; 0 once it is gone): progress while it
     works toward something that shows nowhere else yet."""

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+import conftest
 from conftest import ROOT, STALL_S, call, node_names, spin_until, wait_exit, wait_until
 
 ROS2 = Path(sys.executable).parent / "ros2"
@@ -39,19 +40,8 @@ PLANT_ARGS = ["absorber", "speed", "road_source", "road_seed", "road_file", "use
 
 
 def processes_with(marker):
-    """Live processes whose environment carries `marker` (everything a launch started)."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) == os.getpid():
-            continue
-        try:
-            env = (d / "environ").read_bytes()
-            state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if marker.encode() in env and state != "Z":
-            found.append((int(d.name), (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")))
-    return found
+    """Everything a launch started: its environment carries the marker."""
+    return conftest.processes_with(marker, place="environ")
 
 
 class Launch:

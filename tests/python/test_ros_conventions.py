@@ -46,13 +46,11 @@ def nested(params):
 
 
 def as_parameter(name, v):
+    """A Parameter of `v`'s own type (bool before int: a bool is an int in Python)."""
+    from test_node_params import dbl, intp, strp
     if isinstance(v, bool):
         return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=v))
-    if isinstance(v, int):
-        return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v))
-    if isinstance(v, float):
-        return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v))
-    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v))
+    return (intp if isinstance(v, int) else dbl if isinstance(v, float) else strp)(name, v)
 
 
 def flat(d, prefix=""):

@@ -29,20 +29,7 @@ from test_node_params import set_each
 
 
 
-def processes_with(marker):
-    """(pid, command line) of every live process whose command line holds `marker`."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) == os.getpid():
-            continue
-        try:
-            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if marker in cmd and state != "Z":
-            found.append((int(d.name), cmd.strip()))
-    return found
+from conftest import processes_with
 
 
 def record_info(path):
