@@ -92,9 +92,18 @@ def test_good_sets_apply_and_are_announced(ros, start_node, collect):
     # The node's own writer (the probe, an rclpy node, has one of its own).
     assert spin_until(ros, lambda: any(i.node_name == "half_car" for i in ros.get_publishers_info_by_topic("/parameter_events"))), \
         "the node's /parameter_events writer never showed"
-    (r,) = set_each(ros, dbl("front.b", 150.0))
-    assert r.successful, r.reason
-    assert get(ros, "front.b")["front.b"] == 150.0
+    # The graph shows the node's writer a moment before it has matched this reader (seen under
+    # load: the first event went to nobody): set a new value until one is announced; each set
+    # is checked, and the test fails only when 50 in a row go unannounced.
+    announced = lambda: any(p.name == "front.b" for e in ev.msgs if e.node == N for p in e.changed_parameters)
+    for i in range(50):
+        b = 150.0 + i
+        (r,) = set_each(ros, dbl("front.b", b))
+        assert r.successful, r.reason
+        if spin_until(ros, announced, stall_s=1.0):
+            break
+    assert announced(), "no change of front.b was announced on /parameter_events"
+    assert get(ros, "front.b")["front.b"] == b
     # Switching the absorber alone resets kb/cb to the new kind's defaults: announced too.
     ra = set_atomic(ros, strp("absorber", "ines"))
     assert ra.successful, ra.reason
