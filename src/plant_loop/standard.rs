@@ -43,11 +43,24 @@ impl StandardOut {
     }
 }
 
+/// Which standard interfaces are on (`publish.*`).
+#[derive(Clone, Copy)]
+struct Switches {
+    tf: bool,
+    imu: bool,
+    joint_states: bool,
+    robot_description: bool,
+}
+
 impl<T: Transport> PlantLoop<T> {
     /// The standard messages of sample `s` stamped `stamp`, to the tap and the transport; the
     /// number of writes that failed.
     pub(super) fn publish_standard(&mut self, s: &Sample, stamp: &Time) -> u64 {
-        let on = self.settings.standard.clone();
+        // The switches only (the settings hold the frame prefix: no String copy per publication).
+        let on = {
+            let s = &self.settings.standard;
+            Switches { tf: s.tf, imu: s.imu, joint_states: s.joint_states, robot_description: s.robot_description }
+        };
         let plant = *self.sim.plant();
         let out = &mut self.standard;
         let road_rate = match out.last {
