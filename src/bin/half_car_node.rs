@@ -30,6 +30,11 @@ fn main() {
         Ok(summary) => {
             eprintln!("half_car_node: {}", summary.describe());
             eprintln!("half_car_node summary: {}", serde_json::to_string(&summary).unwrap_or_default());
+            if let Some(e) = &summary.error {
+                // The recording is closed by now (the node finished it before returning).
+                eprintln!("half_car_node: error: {e}");
+                std::process::exit(1);
+            }
         }
         Err(e) => {
             eprintln!("half_car_node: error: {e:#}");
@@ -55,6 +60,7 @@ ROS arguments (as rclcpp takes them):
                           expands ~ into your home folder and the rule matches nothing)
 Environment: ROS_DOMAIN_ID (default 0).
 Topics: ~/metrics, ~/state, ~/imu, ~/joint_states, /tf, /tf_static, robot_description, /diagnostics,
-/clock (sim time) published; ~/road, ~/actuator_force subscribed (docs/ros_node.md).
+/clock (sim time) published; ~/road, ~/actuator_force subscribed; with ros2_control true,
+/robot_joint_states published and /robot_joint_commands subscribed (docs/ros_node.md).
 half_car_node --params-table prints the parameter table (markdown) of docs/ros_node.md.
 On exit a one-line JSON summary of the loop timing is printed to stderr.";

@@ -1,7 +1,7 @@
 //! The definition of every named parameter: type, what a change of it affects, description,
 //! range or choices, whether it is read-only while running, and its getter/setter.
 
-use super::settings::{limits as run_limits, RoadSource};
+use super::settings::{limits as run_limits, OnBlockedReader, RoadSource};
 use super::sync::{limits as sync_limits, SyncInputs, SyncMode};
 use super::table::{Affects, ParamDef, ParamType, ParamValue, Setter};
 use crate::physics::params::limits as phys;
@@ -80,6 +80,21 @@ pub static PARAMS: &[ParamDef] = &[
     },
     double!("actuator.max_force", Affects::NONE, "Largest actuator force per axle, N: a larger command is saturated to it (and counted as actuator_saturated).", run_limits::MAX_ACTUATOR_FORCE, false, |s| s.limits.max_actuator_force),
     double!("actuator_timeout_s", Affects::NONE, "Actuator force falls back to zero when no ActuatorForce arrived for this long of simulated time, s (0: hold forever); each timeout is counted (actuator_timed_out), logged and makes /diagnostics WARN. The default suits command streams of 10 Hz and faster (2.5 periods at 10 Hz).", run_limits::ACTUATOR_TIMEOUT_S, false, |s| s.actuator_timeout_s),
+    ParamDef {
+        name: "blocked_reader.on_timeout",
+        affects: Affects::NONE,
+        ty: ParamType::String,
+        description: "What a write does after waiting blocked_reader.timeout_s: continue (it gives the sample up and writes on without waiting, counting what that topic's readers miss as blocked_reader_missed, until they take samples again) or stop (the node stops with an error, its recording closed).",
+        range: None,
+        choices: &OnBlockedReader::NAMES,
+        read_only: true,
+        get: |s| ParamValue::String(s.blocked_reader.on_timeout.name().to_string()),
+        set: Setter::Str(|s, v| {
+            s.blocked_reader.on_timeout = v.parse()?;
+            Ok(())
+        }),
+    },
+    double!("blocked_reader.timeout_s", Affects::NONE, "Longest wall time a lossless write (lockstep, or use_sim_time with real_time_factor 0) waits for a reliable reader that does not take its samples (a stopped or stalled subscriber), s; after 0.5 s the wait is reported on the log and /diagnostics, naming the topic. Then blocked_reader.on_timeout decides.", run_limits::BLOCKED_READER_TIMEOUT_S, true, |s| s.blocked_reader.timeout_s),
     ParamDef {
         name: "files.load_timeout_s",
         affects: Affects::NONE,
@@ -227,6 +242,7 @@ pub static PARAMS: &[ParamDef] = &[
             Ok(())
         }),
     },
+    boolean!("ros2_control", Affects::NONE, "Serve ros2_control's topic-based hardware interface (joint_state_topic_hardware_interface/JointStateTopicSystem): the joint states of ~/joint_states also on /robot_joint_states, and effort commands for front_suspension and rear_suspension taken from /robot_joint_commands as actuator forces (the limits, timeout and lockstep stamping of ~/actuator_force); the URDF gets the matching <ros2_control> block. Both topics are the interface's defaults and remappable.", true, |s| s.standard.ros2_control),
     boolean!("rt.lock_memory", Affects::NONE, "Lock every page of the node in memory (mlockall of present and future pages) so the loop never waits on a page fault; needs CAP_IPC_LOCK or a large enough RLIMIT_MEMLOCK. If the OS refuses, the node says so and runs unlocked.", true, |s| s.rt.lock_memory),
     ParamDef {
         name: "rt.priority",

@@ -10,7 +10,7 @@ pub mod sync;
 pub mod table;
 pub mod yaml;
 
-pub use settings::{FileSettings, InputLimits, PlantSettings, RoadSource, RtSettings, StandardSettings};
+pub use settings::{BlockedReaderSettings, OnBlockedReader, FileSettings, InputLimits, PlantSettings, RoadSource, RtSettings, StandardSettings};
 pub use sync::{SyncInputs, SyncMode, SyncSettings};
 pub use table::{Affects, Change, ParamDef, ParamType, ParamValue, SetError, PARAMS};
 

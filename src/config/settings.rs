@@ -115,6 +115,35 @@ pub struct PlantSettings {
     pub rt: RtSettings,
     /// The standard interfaces: tf frame prefix and which ones are published.
     pub standard: StandardSettings,
+    /// How long a lossless write waits for a reader that does not take its samples.
+    pub blocked_reader: BlockedReaderSettings,
+}
+
+/// What a blocked writer does once `timeout_s` has passed (`blocked_reader.on_timeout`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnBlockedReader {
+    /// The writer gives that sample up and writes on without waiting (each sample the topic's
+    /// readers then miss is counted) until its readers take samples again.
+    Continue,
+    /// The node stops with an error (its recording closed).
+    Stop,
+}
+
+crate::named_choice!(OnBlockedReader, "blocked_reader.on_timeout", { Continue => "continue", Stop => "stop" });
+
+/// A lossless write (lockstep, sim time as fast as possible) waits while a reliable reader's
+/// window is full; a reader that stopped reading (a stopped process, a stalled callback) would
+/// hold the plant for ever. After `timeout_s` the writer does what `on_timeout` says.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockedReaderSettings {
+    pub timeout_s: f64,
+    pub on_timeout: OnBlockedReader,
+}
+
+impl Default for BlockedReaderSettings {
+    fn default() -> Self {
+        BlockedReaderSettings { timeout_s: 5.0, on_timeout: OnBlockedReader::Continue }
+    }
 }
 
 /// The standard interfaces (`interface::standard`, docs/ros_node.md "Standard interfaces").
@@ -126,11 +155,14 @@ pub struct StandardSettings {
     pub imu: bool,
     pub joint_states: bool,
     pub robot_description: bool,
+    /// Serve ros2_control's topic-based hardware interface: joint states on
+    /// `/robot_joint_states`, effort commands from `/robot_joint_commands`.
+    pub ros2_control: bool,
 }
 
 impl Default for StandardSettings {
     fn default() -> Self {
-        StandardSettings { frame_prefix: String::new(), tf: true, imu: true, joint_states: true, robot_description: true }
+        StandardSettings { frame_prefix: String::new(), tf: true, imu: true, joint_states: true, robot_description: true, ros2_control: false }
     }
 }
 
@@ -193,6 +225,7 @@ impl Default for PlantSettings {
             lifecycle: false,
             rt: RtSettings::default(),
             standard: StandardSettings::default(),
+            blocked_reader: BlockedReaderSettings::default(),
         }
     }
 }
@@ -221,6 +254,8 @@ pub mod limits {
     pub const RECORD_MAX_BYTES: Range = Range::new(1_048_576.0, 1_099_511_627_776.0, "bytes");
     /// SCHED_FIFO priorities on Linux (0: off).
     pub const RT_PRIORITY: Range = Range::new(0.0, 99.0, "");
+    /// Longer than a report (0.5 s) and the heartbeat period of common DDS readers.
+    pub const BLOCKED_READER_TIMEOUT_S: Range = Range::new(0.2, 3600.0, "s");
 }
 
 impl PlantSettings {
@@ -257,6 +292,7 @@ impl PlantSettings {
         limits::RECORD_MAX_BYTES.check_or_zero("record.max_bytes", self.record_max_bytes as f64)?;
         self.sync.validate(self.rate_hz)?;
         limits::RT_PRIORITY.check("rt.priority", self.rt.priority as f64)?;
+        limits::BLOCKED_READER_TIMEOUT_S.check("blocked_reader.timeout_s", self.blocked_reader.timeout_s)?;
         Ok(())
     }
 

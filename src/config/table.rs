@@ -484,6 +484,8 @@ mod tests {
             let named_none = [
                 "actuator.max_force",
                 "actuator_timeout_s",
+                "blocked_reader.on_timeout",
+                "blocked_reader.timeout_s",
                 "files.load_timeout_s",
                 "files.max_bytes",
                 "files.roots",
@@ -501,6 +503,7 @@ mod tests {
                 "road.max_height",
                 "road.max_lead_s",
                 "road.max_slope",
+                "ros2_control",
                 "rt.lock_memory",
                 "rt.priority",
                 "status_period_s",

@@ -181,6 +181,65 @@ pub fn joint_state_message(plant: &HalfCar, stamp: &Time, x: &HalfCarState, u: &
     j
 }
 
+/// The hardware plugin of ros2_control's topic-based interface (ros-controls'
+/// topic_based_hardware_interfaces), as a URDF `<ros2_control>` block names it.
+pub const ROS2_CONTROL_PLUGIN: &str = "joint_state_topic_hardware_interface/JointStateTopicSystem";
+
+/// The `<ros2_control>` block of the URDF for `urdf`'s last argument: a system of the two
+/// suspension joints, each with an effort command interface and position, velocity and effort
+/// state interfaces, on the plant's topics. `trigger_joint_command_threshold` -1: the plugin
+/// sends a command every cycle (it compares position commands, which an effort joint never
+/// has, against the states, and would stay silent while the joints are near zero).
+pub fn ros2_control_block(robot_name: &str, state_topic: &str, command_topic: &str) -> String {
+    let mut s = format!(
+        "  <ros2_control name=\"{}\" type=\"system\">\n    <hardware>\n      <plugin>{ROS2_CONTROL_PLUGIN}</plugin>\n      <param name=\"joint_states_topic\">{}</param>\n      <param name=\"joint_commands_topic\">{}</param>\n      <param name=\"trigger_joint_command_threshold\">-1</param>\n    </hardware>\n",
+        xml(robot_name),
+        xml(state_topic),
+        xml(command_topic)
+    );
+    for joint in SUSPENSION_JOINTS {
+        s += &format!(
+            "    <joint name=\"{joint}\">\n      <command_interface name=\"effort\"/>\n      <state_interface name=\"position\"/>\n      <state_interface name=\"velocity\"/>\n      <state_interface name=\"effort\"/>\n    </joint>\n"
+        );
+    }
+    s + "  </ros2_control>\n"
+}
+
+/// Most joint names a refused joint command quotes.
+const QUOTED_NAMES: usize = 4;
+
+/// The actuator forces an effort command of the topic-based ros2_control interface asks for:
+/// the efforts of `front_suspension` and `rear_suspension` (N, positive extending: the sign of
+/// `ActuatorForce`), stamped as the command is. Refused, with the reason, when the efforts do
+/// not pair with the names or a suspension joint is missing (the plugin sends every joint of
+/// its block with each command).
+pub fn actuator_command(m: &JointState) -> Result<super::ActuatorForce, String> {
+    let names = || {
+        let shown: Vec<String> = m.name.iter().take(QUOTED_NAMES).map(|n| format!("{:?}", n.chars().take(64).collect::<String>())).collect();
+        let more = m.name.len().saturating_sub(QUOTED_NAMES);
+        if more > 0 { format!("[{}, and {more} more]", shown.join(", ")) } else { format!("[{}]", shown.join(", ")) }
+    };
+    if m.effort.len() != m.name.len() {
+        return Err(format!(
+            "a joint command with {} names and {} efforts: each joint needs its effort (command interface effort for {} and {})",
+            m.name.len(),
+            m.effort.len(),
+            SUSPENSION_JOINTS[0],
+            SUSPENSION_JOINTS[1]
+        ));
+    }
+    for joint in SUSPENSION_JOINTS {
+        if m.name.iter().filter(|n| *n == joint).count() > 1 {
+            return Err(format!("a joint command names {joint} more than once: each joint once, with its effort"));
+        }
+    }
+    let effort = |joint: &str| m.name.iter().position(|n| n == joint).map(|i| m.effort[i]);
+    match (effort(SUSPENSION_JOINTS[0]), effort(SUSPENSION_JOINTS[1])) {
+        (Some(front), Some(rear)) => Ok(super::ActuatorForce { header: m.header.clone(), front, rear }),
+        _ => Err(format!("a joint command must name {} and {}; it named {}", SUSPENSION_JOINTS[0], SUSPENSION_JOINTS[1], names())),
+    }
+}
+
 /// The URDF joints' effort limit, N: the largest `actuator.max_force` there may be.
 const EFFORT_LIMIT_N: f64 = crate::config::settings::limits::MAX_ACTUATOR_FORCE.max;
 /// Width of a wheel (display), m.
@@ -264,6 +323,38 @@ pub fn urdf(params: &HalfCarParams, frames: &Frames, robot_name: &str, ros2_cont
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn command(names: &[&str], efforts: &[f64]) -> JointState {
+        JointState { name: names.iter().map(|n| n.to_string()).collect(), effort: efforts.to_vec(), ..Default::default() }
+    }
+
+    #[test]
+    fn a_joint_command_becomes_the_actuator_forces_of_its_suspension_joints() {
+        let mut m = command(&["rear_suspension", "front_suspension"], &[-50.0, 120.0]);
+        m.header.stamp = Time { sec: 3, nanosec: 5 };
+        let a = actuator_command(&m).unwrap();
+        assert_eq!((a.front, a.rear, a.header.stamp.sec, a.header.stamp.nanosec), (120.0, -50.0, 3, 5));
+        let e = actuator_command(&command(&["front_suspension", "front_suspension", "rear_suspension"], &[1.0, 2.0, 3.0])).unwrap_err();
+        assert!(e.contains("front_suspension more than once"), "{e}");
+        let e = actuator_command(&command(&["front_suspension", "rear_suspension"], &[1.0])).unwrap_err();
+        assert!(e.contains("2 names and 1 efforts"), "{e}");
+        let many: Vec<String> = (0..100).map(|i| format!("joint{i}")).collect();
+        let many: Vec<&str> = many.iter().map(String::as_str).collect();
+        let e = actuator_command(&command(&many, &[0.0; 100])).unwrap_err();
+        assert!(e.contains("front_suspension and rear_suspension") && e.contains("and 96 more") && e.len() < 300, "{e}");
+    }
+
+    #[test]
+    fn the_ros2_control_block_names_the_plugin_the_topics_and_effort_joints() {
+        let b = ros2_control_block("half_car", "/robot_joint_states", "/robot_joint_commands");
+        assert!(b.contains(ROS2_CONTROL_PLUGIN));
+        assert!(b.contains("<param name=\"joint_states_topic\">/robot_joint_states</param>"));
+        assert!(b.contains("<param name=\"joint_commands_topic\">/robot_joint_commands</param>"));
+        assert_eq!(b.matches("<command_interface name=\"effort\"/>").count(), 2);
+        for j in SUSPENSION_JOINTS {
+            assert!(b.contains(&format!("<joint name=\"{j}\">")));
+        }
+    }
 
     #[test]
     fn the_body_inertia_is_physical_for_any_vehicle() {

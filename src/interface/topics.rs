@@ -62,13 +62,18 @@ pub struct TopicNames {
     pub imu: Arc<str>,
     pub joint_states: Arc<str>,
     pub robot_description: Arc<str>,
+    /// ros2_control's topic-based hardware interface (`ros2_control`): its state topic (the
+    /// `~/joint_states` message) and its command topic (effort per suspension joint). Not
+    /// recorded apart: a command is recorded as the `~/actuator_force` it became.
+    pub robot_joint_states: Arc<str>,
+    pub robot_joint_commands: Arc<str>,
 }
 
 impl TopicNames {
     /// The plant's topic names before resolution, as `resolve` receives them.
-    pub const UNRESOLVED: [&'static str; 13] = [
+    pub const UNRESOLVED: [&'static str; 15] = [
         "~/metrics", "~/state", "~/road", "~/actuator_force", "/diagnostics", "/clock", "~/road_input", "~/reset_event",
-        "/tf", "/tf_static", "~/imu", "~/joint_states", "robot_description",
+        "/tf", "/tf_static", "~/imu", "~/joint_states", "robot_description", "/robot_joint_states", "/robot_joint_commands",
     ];
 
     /// The names as the plant writes them (`~/metrics` is the node's own, `/diagnostics`,
@@ -91,7 +96,31 @@ impl TopicNames {
             imu: resolve(Self::UNRESOLVED[10]).into(),
             joint_states: resolve(Self::UNRESOLVED[11]).into(),
             robot_description: resolve(Self::UNRESOLVED[12]).into(),
+            robot_joint_states: resolve(Self::UNRESOLVED[13]).into(),
+            robot_joint_commands: resolve(Self::UNRESOLVED[14]).into(),
         }
+    }
+
+
+    /// Two of the node's topics remapped onto one name (with `ros2_control` false its two
+    /// topics do not count): the unresolved names and the one they share. A remap such as
+    /// `/robot_joint_states:=/robot_joint_commands` would feed the plant its own joint states
+    /// as commands, and two types on one name break every reader of it.
+    pub fn collision(&self, ros2_control: bool) -> Option<(&'static str, &'static str, Arc<str>)> {
+        let all = [
+            &self.metrics, &self.state, &self.road, &self.actuator_force, &self.diagnostics, &self.clock, &self.road_input,
+            &self.reset_event, &self.tf, &self.tf_static, &self.imu, &self.joint_states, &self.robot_description,
+            &self.robot_joint_states, &self.robot_joint_commands,
+        ];
+        let n = if ros2_control { all.len() } else { all.len() - 2 };
+        for i in 0..n {
+            for j in i + 1..n {
+                if all[i] == all[j] {
+                    return Some((Self::UNRESOLVED[i], Self::UNRESOLVED[j], Arc::clone(all[i])));
+                }
+            }
+        }
+        None
     }
 
     /// Every topic with its type, QoS and direction, in a fixed order.

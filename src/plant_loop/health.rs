@@ -86,6 +86,13 @@ pub struct Counters {
     pub last_fault: String,
     /// End of the `file` road once the plant has passed it (its last heights are held).
     pub road_file_ended_at_s: Option<f64>,
+    /// Samples not sent because their writer gave up on a reader that does not take them
+    /// (`blocked_reader.on_timeout` continue).
+    pub blocked_reader_missed: u64,
+    /// Topics whose writer has given up on a blocked reader now.
+    pub blocked_topics: Vec<String>,
+    /// Why the loop must end (`blocked_reader.on_timeout` stop).
+    pub fatal: Option<String>,
 }
 
 /// Statistics of the last diagnostics window (one second of wall time).
@@ -127,6 +134,8 @@ pub struct WindowCounts {
     pub resets: u64,
     /// Messages the recorder could not take.
     pub dropped: u64,
+    /// Samples not sent to blocked readers.
+    pub blocked_missed: u64,
 }
 
 impl WindowCounts {
@@ -138,6 +147,7 @@ impl WindowCounts {
             faults: now.integration_faults - before.integration_faults,
             resets: now.plant_resets - before.plant_resets,
             dropped: now.sink_dropped.saturating_sub(before.sink_dropped),
+            blocked_missed: now.blocked_reader_missed - before.blocked_reader_missed,
         }
     }
 }
@@ -165,7 +175,7 @@ pub const OVERRUN_TOLERANCE: f64 = 0.05;
 
 /// The DiagnosticArray of one window. Level: ERROR for a window with an integration fault, a
 /// reset of the plant or messages the recorder lost, or while the recorder is stopped; WARN
-/// for a window with refused inputs or actuator timeouts, overruns beyond
+/// for a window with samples not sent to a blocked reader, refused inputs or actuator timeouts, overruns beyond
 /// [`OVERRUN_TOLERANCE`], a stalled lockstep period, or once a `file` road has ended; OK
 /// otherwise (back to OK once healthy).
 pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCounts) -> DiagnosticArray {
@@ -202,6 +212,8 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCou
         ("recorder_dropped", c.sink_dropped.to_string()),
         ("recorder_error", c.sink_error.clone()),
         ("last_fault", c.last_fault.clone()),
+        ("blocked_reader_missed", c.blocked_reader_missed.to_string()),
+        ("blocked_topics", c.blocked_topics.join(",")),
     ];
     if let Some(d) = snap.drift_s {
         values.push(("drift_s", f(d)));
@@ -218,6 +230,16 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCou
         (DiagnosticStatus::ERROR, format!("recording stopped: {}", c.sink_error))
     } else if w.dropped > 0 {
         (DiagnosticStatus::ERROR, format!("the recorder lost {} messages in the last window (queue full)", w.dropped))
+    } else if w.blocked_missed > 0 || !c.blocked_topics.is_empty() {
+        let m = match c.blocked_topics.is_empty() {
+            true => format!("{} samples not sent in the last window to a blocked reader (blocked_reader.timeout_s passed); its topic is read again", w.blocked_missed),
+            false => format!(
+                "{} samples not sent in the last window: a reader of {} does not take its samples (blocked_reader.timeout_s passed)",
+                w.blocked_missed,
+                c.blocked_topics.join(", ")
+            ),
+        };
+        (DiagnosticStatus::WARN, m)
     } else if w.rejected > 0 {
         (DiagnosticStatus::WARN, format!("{} rejected inputs (or actuator timeouts) in the last window, {} overruns", w.rejected, w.overruns))
     } else if w.overruns as f64 > OVERRUN_TOLERANCE * (window.lateness_ns.len() as u64 + w.overruns) as f64 {
@@ -241,6 +263,21 @@ pub fn report(header: Header, snap: &Snapshot, window: &mut Window, w: WindowCou
             values: values.into_iter().map(|(k, v)| KeyValue { key: k.to_string(), value: v }).collect(),
         }],
     }
+}
+
+/// The loop's newest report `last` while a write waits for a reader that does not take its
+/// samples (`blocked_reader.*`): WARN, with `why` as its message and `blocked_write` among the
+/// values. Sent by the transport from inside the wait, so that `/diagnostics` does not stand
+/// still with the plant.
+pub fn while_blocked(last: &DiagnosticArray, why: &str) -> DiagnosticArray {
+    let mut d = last.clone();
+    for s in &mut d.status {
+        s.level = s.level.max(DiagnosticStatus::WARN);
+        s.message = why.to_string();
+        s.values.retain(|kv| kv.key != "blocked_write");
+        s.values.push(KeyValue { key: "blocked_write".into(), value: why.to_string() });
+    }
+    d
 }
 
 #[cfg(test)]

@@ -90,6 +90,22 @@ pub trait Transport {
     fn take_undecodable(&mut self) -> Undecodable {
         Undecodable::default()
     }
+    /// What lossless writes met since the last call: readers that did not take their samples
+    /// (`blocked_reader.*`). Default: nothing.
+    fn take_write_stalls(&mut self) -> WriteStalls {
+        WriteStalls::default()
+    }
+}
+
+/// Writes held up by readers that do not take their samples, since the transport was last asked.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct WriteStalls {
+    /// Samples not sent because their writer had given up on a blocked reader.
+    pub missed: u64,
+    /// Topics whose writer has given up on a blocked reader now (until it reads again).
+    pub blocked: Vec<String>,
+    /// A wait ended with `blocked_reader.on_timeout` stop: why the loop must end.
+    pub fatal: Option<String>,
 }
 
 /// Input samples that could not be decoded, by topic, with the first one's reason.

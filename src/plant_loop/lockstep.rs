@@ -212,9 +212,8 @@ impl<T: Transport> PlantLoop<T> {
     /// computed, once).
     pub(super) fn resend_state(&mut self) {
         let st = self.state_now();
-        if self.transport.publish_state(st).is_err() {
-            self.counters.publish_errors += 1;
-        }
+        let err = self.transport.publish_state(st).is_err();
+        self.count_publish_errors(err as u64);
         if let Some(g) = &mut self.gate {
             g.stats.resends += 1;
         }

@@ -32,7 +32,7 @@ mod run;
 #[cfg(test)]
 mod tests;
 
-pub use io::{sleep_to_deadline, Level, LogLine, PublishFailed, Retune, SharedClock, Standard, Transport, Undecodable, Wake};
+pub use io::{sleep_to_deadline, Level, LogLine, PublishFailed, Retune, SharedClock, Standard, Transport, Undecodable, Wake, WriteStalls};
 pub use road::{build_road, catch_up, initial_simulation};
 pub use run::LoopStats;
 pub use control::{Answer, Command, Done, Forces, Reply, RunState, MAX_STEP_PERIODS};

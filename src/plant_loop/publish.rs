@@ -122,7 +122,30 @@ impl<T: Transport> PlantLoop<T> {
                 errs += self.transport.publish_clock(stamp).is_err() as u64;
             }
         }
-        self.counters.publish_errors += errs;
+        self.count_publish_errors(errs);
+    }
+
+    /// Count `errs` failed writes; some may have met a blocked reader (`blocked_reader.*`):
+    /// what the transport says of them goes into the counters, and a wait that ended with
+    /// on_timeout stop ends the loop.
+    pub(super) fn count_publish_errors(&mut self, errs: u64) {
+        // While a topic is given up on, every publication asks: the one that goes through
+        // again clears it.
+        if errs == 0 && self.counters.blocked_topics.is_empty() {
+            return;
+        }
+        let s = self.transport.take_write_stalls();
+        let c = &mut self.counters;
+        // A sample given up on a blocked reader is counted once, as blocked_reader_missed.
+        c.publish_errors += errs.saturating_sub(s.missed);
+        c.blocked_reader_missed += s.missed;
+        c.blocked_topics = s.blocked;
+        if let Some(why) = s.fatal {
+            if c.fatal.is_none() {
+                c.fatal = Some(why.clone());
+                self.say(Level::Error, why);
+            }
+        }
     }
 
     /// Wall-clock mode: stamps are ROS time, i.e. the system clock, while the loop is paced on
@@ -170,8 +193,7 @@ impl<T: Transport> PlantLoop<T> {
         };
         let d = health::report(header, &snap, w, counts);
         self.tap(|n| &n.diagnostics, types::DIAGNOSTIC_ARRAY, Some(&d.header.stamp), &d);
-        if self.transport.publish_diagnostics(&d).is_err() {
-            self.counters.publish_errors += 1;
-        }
+        let err = self.transport.publish_diagnostics(&d).is_err();
+        self.count_publish_errors(err as u64);
     }
 }

@@ -31,6 +31,9 @@ pub struct LoopStats {
     /// Lockstep runs only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lockstep: Option<super::LockstepStats>,
+    /// Why the loop ended before it was asked to (`blocked_reader.on_timeout` stop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl LoopStats {
@@ -143,7 +146,7 @@ impl<T: Transport> PlantLoop<T> {
         let mut last_drift = None;
         self.publish_diagnostics(&mut diag_window, WindowCounts::default(), None, 0.0);
         loop {
-            if stop.load(Ordering::Relaxed) || self.stop_time_reached() {
+            if stop.load(Ordering::Relaxed) || self.stop_time_reached() || self.counters.fatal.is_some() {
                 break;
             }
             let now = if self.run_state != RunState::Running {
@@ -237,7 +240,7 @@ impl<T: Transport> PlantLoop<T> {
                     self.take_inputs(true);
                     let batch = if self.run_state == RunState::Running { 64 } else { 0 };
                     for _ in 0..batch {
-                        if !self.step() || self.stop_time_reached() {
+                        if !self.step() || self.stop_time_reached() || self.counters.fatal.is_some() {
                             break;
                         }
                     }
@@ -310,6 +313,7 @@ impl<T: Transport> PlantLoop<T> {
             road_rejected: c.refusals.road_rejected(),
             publish_errors: c.publish_errors,
             lockstep: self.lockstep_stats(),
+            error: c.fatal.clone(),
         }
     }
 }

@@ -50,6 +50,7 @@ struct Switches {
     imu: bool,
     joint_states: bool,
     robot_description: bool,
+    ros2_control: bool,
 }
 
 impl<T: Transport> PlantLoop<T> {
@@ -59,7 +60,7 @@ impl<T: Transport> PlantLoop<T> {
         // The switches only (the settings hold the frame prefix: no String copy per publication).
         let on = {
             let s = &self.settings.standard;
-            Switches { tf: s.tf, imu: s.imu, joint_states: s.joint_states, robot_description: s.robot_description }
+            Switches { tf: s.tf, imu: s.imu, joint_states: s.joint_states, robot_description: s.robot_description, ros2_control: s.ros2_control }
         };
         let plant = *self.sim.plant();
         let out = &mut self.standard;
@@ -80,7 +81,11 @@ impl<T: Transport> PlantLoop<T> {
         }
         if on.robot_description && !self.standard.description_sent {
             self.standard.description_sent = true;
-            let urdf = standard::urdf(&self.settings.params, &self.standard.frames, &self.standard.robot, "");
+            let block = match on.ros2_control {
+                true => standard::ros2_control_block(&self.standard.robot, &self.names.robot_joint_states, &self.names.robot_joint_commands),
+                false => String::new(),
+            };
+            let urdf = standard::urdf(&self.settings.params, &self.standard.frames, &self.standard.robot, &block);
             let m = StringMsg { data: urdf };
             self.tap(|n| &n.robot_description, types::STRING, Some(stamp), &m);
             errs += self.transport.publish_standard(Standard::RobotDescription(&m.data)).is_err() as u64;
@@ -97,9 +102,12 @@ impl<T: Transport> PlantLoop<T> {
             self.tap(|n| &n.imu, types::IMU, Some(stamp), &m);
             errs += self.transport.publish_standard(Standard::Imu(&m)).is_err() as u64;
         }
-        if on.joint_states {
+        if on.joint_states || on.ros2_control {
+            // One message for ~/joint_states and ros2_control's state topic (recorded once).
             let m = standard::joint_state_message(&plant, stamp, &s.state, &s.inputs, road_rate);
-            self.tap(|n| &n.joint_states, types::JOINT_STATE, Some(stamp), &m);
+            if on.joint_states {
+                self.tap(|n| &n.joint_states, types::JOINT_STATE, Some(stamp), &m);
+            }
             errs += self.transport.publish_standard(Standard::JointStates(&m)).is_err() as u64;
         }
         errs

@@ -26,6 +26,8 @@ pub enum ArgsError {
     // `reason`, not `source`: the text says it once (a source would be printed again after it).
     #[error("--params-file {path}: {reason}")]
     ParamsFile { path: String, reason: yaml::YamlError },
+    #[error("-r: the remaps put the node's topics {a} and {b} on one name, {name}: each topic of the node needs a name of its own")]
+    TopicsCollide { a: &'static str, b: &'static str, name: String },
 }
 
 /// What the command line asked for.

@@ -3,7 +3,11 @@
 
 use super::input_wait::InputWaiter;
 use crate::interface::{ActuatorForce, Metrics, RoadProfile, State, Time};
-use crate::plant_loop::{sleep_to_deadline, PublishFailed, Transport, Undecodable, Wake};
+use super::write_wait::{self, Attempt, Blocked, WriteWait};
+use crate::config::BlockedReaderSettings;
+use crate::interface::TopicNames;
+use crate::plant_loop::{sleep_to_deadline, Level, LogLine, PublishFailed, Transport, Undecodable, Wake, WriteStalls};
+use std::sync::mpsc::Sender;
 use ros2_client::qos::{Durability, History, WhenFull};
 use super::graph::Matches;
 use ros2_client::{Message, Name, Publisher, QosProfile, Subscription, WriteError};
@@ -26,6 +30,8 @@ pub struct StandardPublishers {
     pub joint_states: Option<Publisher<JointState>>,
     /// Transient local, as `tf_static`.
     pub robot_description: Option<Publisher<StringMsg>>,
+    /// ros2_control's topic-based interface: its state topic (`ros2_control`).
+    pub robot_joint_states: Option<Publisher<JointState>>,
 }
 
 impl Message for Metrics {}
@@ -61,17 +67,18 @@ pub fn loop_qos() -> QosProfile {
     default_qos().reliability_reliable(WhenFull::Fail)
 }
 
-/// The loop's publishers in lockstep: a write to a reader whose window is full waits (in
-/// slices of 100 ms, see [`DdsIo::writes_wait`]) instead of dropping the sample: nothing is
-/// late in lockstep, and a controller must get every State.
+/// The loop's publishers in lockstep: [`loop_qos`]; a write to a reader whose window is full
+/// is waited out by [`Writes::write`] (nothing is late in lockstep, and a controller must get
+/// every State), in short sleeps and bounded by `blocked_reader.timeout_s`, never inside
+/// RustDDS (whose wait cannot be reported or ended).
 pub fn lockstep_qos() -> QosProfile {
-    default_qos().reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(100)))
+    loop_qos()
 }
 
-/// The loop's publishers in sim time as fast as possible: [`lockstep_qos`] with a history
-/// (so a send window: RustDDS's reliable writer admits that many unacknowledged samples) of
-/// 1000 instead of 10. With a window of 10 the loop waited for an acknowledgment every 10
-/// samples, and a keep-last rclpy reader acknowledged about every 0.2 s: 50 States/s.
+/// The loop's publishers in sim time as fast as possible: [`lockstep_qos`] with a history of
+/// 1000 instead of 10. (RustDDS's reliable send window, the unacknowledged samples it admits,
+/// is its resource limit, 8192 by default, not the history depth: vendor/rustdds
+/// `dds/pubsub.rs`. The depth is what a late repair can still resend.)
 pub fn fast_lossless_qos() -> QosProfile {
     lockstep_qos().history(History::KeepLast { depth: 1000 })
 }
@@ -85,6 +92,8 @@ pub struct DdsIo {
     pub(super) diagnostics: Publisher<DiagnosticArray>,
     pub(super) road: Subscription<RoadProfile>,
     pub(super) actuator: Subscription<ActuatorForce>,
+    /// ros2_control's topic-based interface: its effort commands (`ros2_control`).
+    joint_commands: Option<Subscription<JointState>>,
     standard: StandardPublishers,
     /// Wakes the loop when `road` or `actuator_force` has a message; `None` if it could not
     /// be set up (then inputs are taken at the next tick).
@@ -92,14 +101,26 @@ pub struct DdsIo {
     /// The waiter saw an input since the loop last looked.
     input_signalled: bool,
     listeners: Listeners,
-    /// Writes wait for room until written or this is set (lockstep, sim time as fast as
-    /// possible); `None`: a full window drops the sample.
+    writes: Writes,
+    names: TopicNames,
+    /// Samples taken that could not be decoded, since the loop last asked.
+    undecodable: Undecodable,
+}
+
+/// How the writes go: wait for a full window or drop, and what a wait met.
+struct Writes {
+    wait: WriteWait,
+    /// Writes wait for room until written, timed out (`blocked_reader.*`) or this is set
+    /// (lockstep, sim time as fast as possible); `None`: a full window drops the sample.
     wait_until: Option<Arc<AtomicBool>>,
     /// The loop is where nothing is late (the pace is as fast as possible, or lockstep): only
     /// then are the writes of `wait_until` waited out.
     lossless: bool,
-    /// Samples taken that could not be decoded, since the loop last asked.
-    undecodable: Undecodable,
+    /// Where the reports of a wait go (the node's log), once set.
+    log: Option<Sender<LogLine>>,
+    /// The loop's newest `/diagnostics`: repeated with the report of a wait, so that
+    /// `/diagnostics` says why the plant stands while its loop waits.
+    last_diagnostics: Option<DiagnosticArray>,
 }
 
 /// Which of the loop's publishers have a matched subscription. A write that nobody can receive
@@ -118,13 +139,14 @@ struct Listeners {
     tf: bool,
     imu: bool,
     joint_states: bool,
+    robot_joint_states: bool,
 }
 
 impl Listeners {
     const RECHECK_NS: u64 = 20_000_000;
 
     fn everyone() -> Listeners {
-        Listeners { matches: None, next_check_ns: 0, metrics: true, state: true, clock: true, diagnostics: true, tf: true, imu: true, joint_states: true }
+        Listeners { matches: None, next_check_ns: 0, metrics: true, state: true, clock: true, diagnostics: true, tf: true, imu: true, joint_states: true, robot_joint_states: true }
     }
 }
 
@@ -136,7 +158,10 @@ impl DdsIo {
         diagnostics: Publisher<DiagnosticArray>,
         road: Subscription<RoadProfile>,
         actuator: Subscription<ActuatorForce>,
+        joint_commands: Option<Subscription<JointState>>,
         standard: StandardPublishers,
+        names: TopicNames,
+        blocked_reader: BlockedReaderSettings,
     ) -> DdsIo {
         DdsIo {
             metrics,
@@ -145,20 +170,20 @@ impl DdsIo {
             diagnostics,
             road,
             actuator,
+            joint_commands,
             standard,
             waiter: None,
             input_signalled: false,
             listeners: Listeners::everyone(),
             undecodable: Undecodable::default(),
-            wait_until: None,
-            lossless: true,
+            writes: Writes { wait: WriteWait::new(blocked_reader), wait_until: None, lossless: true, log: None, last_diagnostics: None },
+            names,
         }
     }
 
-    /// The flag writes wait on: set while they may wait ([`DdsIo::writes_wait`], and the loop
-    /// is lossless).
-    fn waiting(&self) -> Option<&AtomicBool> {
-        self.wait_until.as_deref().filter(|_| self.lossless)
+    /// Say on `log` (the node's log) when a write waits for a blocked reader.
+    pub fn report_to(&mut self, log: Sender<LogLine>) {
+        self.writes.log = Some(log);
     }
 
     /// Skip writes to topics nobody subscribes, as the graph watcher sees them.
@@ -185,6 +210,7 @@ impl DdsIo {
         l.tf = s.tf.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
         l.imu = s.imu.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
         l.joint_states = s.joint_states.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
+        l.robot_joint_states = s.robot_joint_states.as_ref().is_some_and(|p| m.count(p.guid()) > 0);
     }
 
     /// Let the loop's wait end on the arrival of a road sample or an actuator force.
@@ -192,6 +218,9 @@ impl DdsIo {
         let mut w = InputWaiter::new()?;
         w.add_input(&mut self.road)?;
         w.add_input(&mut self.actuator)?;
+        if let Some(c) = &mut self.joint_commands {
+            w.add_input(c)?;
+        }
         self.waiter = Some(w);
         Ok(())
     }
@@ -214,20 +243,20 @@ impl DdsIo {
     /// real time lost its last 3-20 % on a loaded machine (`test_sim_time_lossless.py`).
     pub fn linger(&mut self) {
         const LINGER: std::time::Duration = std::time::Duration::from_secs(2);
-        if self.wait_until.is_none() {
+        if self.writes.wait_until.is_none() {
             return;
         }
         self.listeners.next_check_ns = 0;
         self.refresh_listeners();
         let l = &self.listeners;
-        if l.metrics || l.state || l.clock || l.diagnostics || l.tf || l.imu || l.joint_states {
+        if l.metrics || l.state || l.clock || l.diagnostics || l.tf || l.imu || l.joint_states || l.robot_joint_states {
             std::thread::sleep(LINGER);
         }
     }
 
     /// Writes wait for room instead of dropping (lockstep), until `stop` is set.
     pub fn writes_wait(&mut self, stop: Arc<AtomicBool>) {
-        self.wait_until = Some(stop);
+        self.writes.wait_until = Some(stop);
     }
 }
 
@@ -259,19 +288,47 @@ where
     None
 }
 
-/// Write `m` if someone listens (see [`Listeners`]); with `wait_until`, a full window is
-/// waited out (slice after slice) until the write goes or the flag is set.
-fn write<T: serde::Serialize>(p: &Publisher<T>, listened: bool, m: T, wait_until: Option<&AtomicBool>) -> Result<(), PublishFailed> {
-    if !listened {
-        return Ok(());
-    }
-    let mut m = m;
-    loop {
-        match p.publish(m) {
-            Ok(()) => return Ok(()),
-            Err(WriteError::WouldBlock { data }) if wait_until.is_some_and(|stop| !stop.load(Ordering::Relaxed)) => m = data,
-            Err(e) => return Err(PublishFailed(e.to_string())),
+impl Writes {
+    /// Write `m` on `topic` if someone listens (see [`Listeners`]). A full window is waited out
+    /// while the loop is lossless (see [`WriteWait`]), reported on the log and on
+    /// `/diagnostics` (through `diagnostics`, one attempt) while it lasts; otherwise dropped.
+    fn write<T: serde::Serialize>(
+        &mut self,
+        p: &Publisher<T>,
+        topic: &str,
+        listened: bool,
+        m: T,
+        diagnostics: &Publisher<DiagnosticArray>,
+        matches: Option<&Matches>,
+    ) -> Result<(), PublishFailed> {
+        if !listened {
+            return Ok(());
         }
+        let wait = self.lossless && self.wait_until.is_some();
+        let stop_flag = self.wait_until.clone();
+        let stop = || stop_flag.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
+        let attempt = |m: T| match p.publish(m) {
+            Ok(()) => Attempt::Written,
+            Err(WriteError::WouldBlock { data }) => Attempt::Full(data),
+            Err(e) => Attempt::Failed(e.to_string()),
+        };
+        let (log, last, policy) = (&self.log, &self.last_diagnostics, *self.wait.policy());
+        let mut say = |level, text: String| {
+            if let Some(l) = log {
+                let _ = l.send(LogLine { level, text });
+            }
+        };
+        let mut report = |b: &Blocked| {
+            let text = write_wait::describe(b, matches.map(|m| m.count(p.guid())), &policy);
+            if let (Some(d), false) = (last, p.guid() == diagnostics.guid()) {
+                // One attempt: a reader that blocks `/diagnostics` too gets the log line only.
+                let _ = diagnostics.publish(crate::plant_loop::health::while_blocked(d, &text));
+            }
+            if let Some(l) = log {
+                let _ = l.send(LogLine { level: Level::Warn, text });
+            }
+        };
+        self.wait.write(topic, m, wait, &stop, attempt, &mut report, &mut say)
     }
 }
 
@@ -287,39 +344,48 @@ impl Transport for DdsIo {
         }
     }
     fn publish_metrics(&mut self, m: Metrics) -> Result<(), PublishFailed> {
-        write(&self.metrics, self.listeners.metrics, m, self.waiting())
+        let m_ = self.listeners.matches.as_ref();
+        self.writes.write(&self.metrics, &self.names.metrics, self.listeners.metrics, m, &self.diagnostics, m_)
     }
     fn publish_state(&mut self, s: State) -> Result<(), PublishFailed> {
         // Every publication starts with the state: the place to re-read who listens.
         self.refresh_listeners();
-        write(&self.state, self.listeners.state, s, self.waiting())
+        let m_ = self.listeners.matches.as_ref();
+        self.writes.write(&self.state, &self.names.state, self.listeners.state, s, &self.diagnostics, m_)
     }
     fn publish_clock(&mut self, t: Time) -> Result<(), PublishFailed> {
+        let m_ = self.listeners.matches.as_ref();
         match &self.clock {
-            Some(c) => write(c, self.listeners.clock, Clock { clock: t }, self.waiting()),
+            Some(c) => self.writes.write(c, &self.names.clock, self.listeners.clock, Clock { clock: t }, &self.diagnostics, m_),
             None => Ok(()),
         }
     }
     fn publish_diagnostics(&mut self, d: &DiagnosticArray) -> Result<(), PublishFailed> {
         self.refresh_listeners();
-        write(&self.diagnostics, self.listeners.diagnostics, d.clone(), self.waiting())
+        self.writes.last_diagnostics = Some(d.clone());
+        let m_ = self.listeners.matches.as_ref();
+        self.writes.write(&self.diagnostics, &self.names.diagnostics, self.listeners.diagnostics, d.clone(), &self.diagnostics, m_)
     }
     fn publish_standard(&mut self, m: Standard<'_>) -> Result<(), PublishFailed> {
-        let (s, l, wait) = (&self.standard, &self.listeners, self.waiting());
+        let (s, l, n, d, w) = (&self.standard, &self.listeners, &self.names, &self.diagnostics, &mut self.writes);
+        let m_ = l.matches.as_ref();
         match m {
-            Standard::Tf(m) => s.tf.as_ref().map_or(Ok(()), |p| write(p, l.tf, m.clone(), wait)),
-            Standard::TfStatic(m) => s.tf_static.as_ref().map_or(Ok(()), |p| write(p, true, m.clone(), wait)),
-            Standard::Imu(m) => s.imu.as_ref().map_or(Ok(()), |p| write(p, l.imu, m.clone(), wait)),
-            Standard::JointStates(m) => s.joint_states.as_ref().map_or(Ok(()), |p| write(p, l.joint_states, m.clone(), wait)),
+            Standard::Tf(m) => s.tf.as_ref().map_or(Ok(()), |p| w.write(p, &n.tf, l.tf, m.clone(), d, m_)),
+            Standard::TfStatic(m) => s.tf_static.as_ref().map_or(Ok(()), |p| w.write(p, &n.tf_static, true, m.clone(), d, m_)),
+            Standard::Imu(m) => s.imu.as_ref().map_or(Ok(()), |p| w.write(p, &n.imu, l.imu, m.clone(), d, m_)),
+            Standard::JointStates(m) => {
+                let a = s.joint_states.as_ref().map_or(Ok(()), |p| w.write(p, &n.joint_states, l.joint_states, m.clone(), d, m_));
+                let b = s.robot_joint_states.as_ref().map_or(Ok(()), |p| w.write(p, &n.robot_joint_states, l.robot_joint_states, m.clone(), d, m_));
+                a.and(b)
+            }
             Standard::RobotDescription(t) => {
-                s.robot_description.as_ref().map_or(Ok(()), |p| write(p, true, StringMsg { data: t.to_string() }, wait))
+                s.robot_description.as_ref().map_or(Ok(()), |p| w.write(p, &n.robot_description, true, StringMsg { data: t.to_string() }, d, m_))
             }
         }
     }
     fn set_lossless(&mut self, lossless: bool) {
-        // Paced after a change of real_time_factor: a full window drops the sample again (a
-        // writer made to wait still blocks up to its QoS's 100 ms once before it does).
-        self.lossless = lossless;
+        // Paced after a change of real_time_factor: a full window drops the sample again.
+        self.writes.lossless = lossless;
     }
     fn state_readers(&mut self) -> Option<usize> {
         let n = self.listeners.matches.as_ref().map(|m| m.count(self.state.guid()));
@@ -338,9 +404,28 @@ impl Transport for DdsIo {
     }
     fn take_actuator(&mut self) -> Option<ActuatorForce> {
         let u = &mut self.undecodable;
-        take_decoded(&self.actuator, &mut u.actuator, &mut u.example)
+        if let Some(a) = take_decoded(&self.actuator, &mut u.actuator, &mut u.example) {
+            return Some(a);
+        }
+        // ros2_control's effort commands, as the actuator forces they ask for; one that does
+        // not name the suspension joints is refused as undecodable (counted, its reason kept).
+        let commands = self.joint_commands.as_ref()?;
+        for _ in 0..MAX_SKIPPED_PER_TAKE {
+            let m = take_decoded(commands, &mut u.actuator, &mut u.example)?;
+            match crate::interface::standard::actuator_command(&m) {
+                Ok(a) => return Some(a),
+                Err(why) => {
+                    u.actuator += 1;
+                    u.example.get_or_insert(format!("{}: {why}", self.names.robot_joint_commands));
+                }
+            }
+        }
+        None
     }
     fn take_undecodable(&mut self) -> Undecodable {
         std::mem::take(&mut self.undecodable)
+    }
+    fn take_write_stalls(&mut self) -> WriteStalls {
+        self.writes.wait.take_stalls()
     }
 }

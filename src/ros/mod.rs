@@ -19,6 +19,7 @@ pub mod param_server;
 mod param_tally;
 pub mod rt;
 pub mod service;
+pub mod write_wait;
 
 use crate::config::{NeedsSamples, SetError};
 use crate::io::ProfileError;

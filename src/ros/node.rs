@@ -71,6 +71,9 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     let profile = crate::io::road_profile(&settings)?;
     let sim = plant_loop::initial_simulation(&settings, profile)?;
     let names = topic_names(args);
+    if let Some((a, b, name)) = names.collision(settings.standard.ros2_control) {
+        return Err(NodeError::Args(super::args::ArgsError::TopicsCollide { a, b, name: name.to_string() }));
+    }
     let fqn = args.fully_qualified_name();
 
     let stop = stop_on_signals()?;
@@ -124,6 +127,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
             imu: optional_publisher(&mut node, on.imu, &names.imu, types::IMU, lq())?,
             joint_states: optional_publisher(&mut node, on.joint_states, &names.joint_states, types::JOINT_STATE, lq())?,
             robot_description: optional_publisher(&mut node, on.robot_description, &names.robot_description, types::STRING, latched)?,
+            robot_joint_states: optional_publisher(&mut node, on.ros2_control, &names.robot_joint_states, types::JOINT_STATE, lq())?,
         }
     };
     let mut io = DdsIo::new(
@@ -136,7 +140,13 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
         node.create_publisher(&t_diag, Some(lq())).map_err(pe)?,
         node.create_subscription(&t_road, None).map_err(se)?,
         node.create_subscription(&t_act, None).map_err(se)?,
+        match settings.standard.ros2_control {
+            true => Some(node.create_subscription(&topic(&node, &names.robot_joint_commands, types::JOINT_STATE)?, None).map_err(se)?),
+            false => None,
+        },
         standard,
+        names.clone(),
+        settings.blocked_reader,
     );
     let wake_error = io.wake_on_inputs().err();
     let nudge = io.nudger();
@@ -146,6 +156,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
 
     let (retune_tx, retune_rx) = channel::<plant_loop::Command>();
     let (log_tx, log_rx) = channel::<LogLine>();
+    io.report_to(log_tx.clone());
     let mut plant = PlantLoop::new(settings.clone(), sim, io, names.clone(), &fqn, log_tx.clone());
     if let Some(t) = tap {
         plant.set_tap(t);
@@ -229,7 +240,11 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
             settings.road.source,
             settings.rate_hz,
             settings.publish_rate_hz,
-            if settings.sim_time { format!("sim time (real_time_factor {})", settings.real_time_factor) } else { "wall clock".into() },
+            match (lockstep, settings.sim_time) {
+                (true, _) => format!("sim time in lockstep (sync.period_s {} s)", settings.sync.period_s),
+                (false, true) => format!("sim time (real_time_factor {})", settings.real_time_factor),
+                (false, false) => "wall clock".into(),
+            },
             names.metrics,
             names.state,
             names.road,
@@ -238,6 +253,19 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     });
     if let Some(r) = &recorder {
         emit(LogLine { level: Level::Info, text: format!("recording to {}", r.path().display()) });
+    }
+    if settings.standard.ros2_control {
+        emit(LogLine {
+            level: Level::Info,
+            text: format!(
+                "ros2_control topic-based interface ({}): joint states on {}, effort commands for {} and {} from {}",
+                crate::interface::standard::ROS2_CONTROL_PLUGIN,
+                names.robot_joint_states,
+                crate::interface::standard::SUSPENSION_JOINTS[0],
+                crate::interface::standard::SUSPENSION_JOINTS[1],
+                names.robot_joint_commands
+            ),
+        });
     }
     if let Some(o) = locked {
         emit(LogLine { level: if o.applied { Level::Info } else { Level::Warn }, text: o.text });
