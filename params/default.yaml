@@ -71,6 +71,10 @@
       imu: true               # ~/imu (sensor_msgs/Imu)
       joint_states: true      # ~/joint_states (sensor_msgs/JointState)
       robot_description: true # robot_description (URDF)
+    ros2_control: false       # ros2_control topic-based interface: /robot_joint_states, /robot_joint_commands (read-only)
+    blocked_reader:           # a lossless write and a reader that does not take its samples (read-only)
+      timeout_s: 5.0          # longest wait [s]; reported after 0.5 s
+      on_timeout: continue    # continue (go on, count what it misses) | stop (exit 1)
     record:
       enabled: true           # read-only
       path: ''                # read-only
