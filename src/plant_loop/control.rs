@@ -305,6 +305,8 @@ impl<T: Transport> PlantLoop<T> {
             self.sim.set_state(x);
         }
         self.window = WindowRms::new(window_len(&self.settings));
+        // The ride figures too (their filters and windows): a reset is a new run.
+        self.ride = super::ride_window(&self.settings);
         self.last_publish_index = publish_index(&self.settings, 0.0);
         self.actuator = [0.0; 2];
         self.actuator_time = None;

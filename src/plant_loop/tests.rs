@@ -489,3 +489,31 @@ fn a_file_road_shorter_than_the_run_is_said_once_and_kept_in_diagnostics() {
     assert_eq!(warnings.len(), 1, "{warnings:?}");
     assert!(warnings[0].contains("road file ended at t = 0.05 s"), "{}", warnings[0]);
 }
+
+/// A reset is a new run: after `~/reset` the ride figures (ISO 2631 filters, their windows) and
+/// the RMS window hold only the samples since, as a fresh plant's do (issue 25).
+#[test]
+fn after_a_reset_the_ride_figures_are_a_fresh_plants() {
+    let run = |before_reset: Option<f64>| {
+        let s = fast(before_reset.unwrap_or(3.0));
+        let (log, _rx) = channel();
+        let mut lp = PlantLoop::new(s.clone(), initial_simulation(&s, None).unwrap(), FakeIo::default(), names(), "t", log);
+        let (_tx, rx) = channel();
+        lp.run(&rx, &AtomicBool::new(false));
+        if before_reset.is_some() {
+            let (done_tx, done_rx) = channel();
+            lp.command(Command::Reset { state: None, reply: Reply::new(move |a| drop(done_tx.send(a.is_ok()))) });
+            assert_eq!(done_rx.recv(), Ok(true));
+            lp.settings.stop_after_s = 3.0;
+            lp.run(&rx, &AtomicBool::new(false));
+        }
+        (lp.ride.as_ref().map(|r| r.summary()), lp.window.rms(), lp.transport.metrics.last().cloned())
+    };
+    let fresh = run(None);
+    let reset = run(Some(7.0));
+    assert!(fresh.0.is_some_and(|r| r.comfort.bounce.rms > 0.0), "{:?}", fresh.0);
+    assert_eq!(reset.0, fresh.0, "ride figures after a reset");
+    assert_eq!(reset.1, fresh.1, "RMS window after a reset");
+    let (a, b) = (serde_json::to_value(reset.2.unwrap()).unwrap(), serde_json::to_value(fresh.2.unwrap()).unwrap());
+    assert_eq!(a, b, "the last Metrics of 3 s after a reset and of a fresh 3 s run");
+}
