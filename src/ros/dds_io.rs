@@ -67,20 +67,14 @@ pub fn loop_qos() -> QosProfile {
     default_qos().reliability_reliable(WhenFull::Fail)
 }
 
-/// The loop's publishers in lockstep: [`loop_qos`]; a write to a reader whose window is full
-/// is waited out by [`Writes::write`] (nothing is late in lockstep, and a controller must get
-/// every State), in short sleeps and bounded by `blocked_reader.timeout_s`, never inside
-/// RustDDS (whose wait cannot be reported or ended).
-pub fn lockstep_qos() -> QosProfile {
-    loop_qos()
-}
-
-/// The loop's publishers in sim time as fast as possible: [`lockstep_qos`] with a history of
-/// 1000 instead of 10. (RustDDS's reliable send window, the unacknowledged samples it admits,
+/// The loop's publishers in sim time as fast as possible: [`loop_qos`] with a history of
+/// 1000 instead of 10. (In lockstep they are [`loop_qos`]: in both, a full window is waited
+/// out by [`Writes::write`], bounded by `blocked_reader.timeout_s`, never inside RustDDS,
+/// whose wait cannot be reported or ended.) (RustDDS's reliable send window, the unacknowledged samples it admits,
 /// is its resource limit, 8192 by default, not the history depth: vendor/rustdds
 /// `dds/pubsub.rs`. The depth is what a late repair can still resend.)
 pub fn fast_lossless_qos() -> QosProfile {
-    lockstep_qos().history(History::KeepLast { depth: 1000 })
+    loop_qos().history(History::KeepLast { depth: 1000 })
 }
 
 /// The DDS side of the loop.
@@ -305,8 +299,9 @@ impl Writes {
             return Ok(());
         }
         let wait = self.lossless && self.wait_until.is_some();
-        let stop_flag = self.wait_until.clone();
-        let stop = || stop_flag.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
+        // Borrowed, not cloned: this runs for every write of the loop.
+        let stop_flag = self.wait_until.as_deref();
+        let stop = || stop_flag.is_some_and(|s| s.load(Ordering::Relaxed));
         let attempt = |m: T| match p.publish(m) {
             Ok(()) => Attempt::Written,
             Err(WriteError::WouldBlock { data }) => Attempt::Full(data),

@@ -112,11 +112,7 @@ pub fn run(args: &RosArgs, extras: NodeExtras) -> Result<LoopStats, NodeError> {
     // Chosen at start (the QoS is the writers'); `DdsIo::set_lossless` follows later changes of
     // real_time_factor (see docs/ros_node.md, "Sim time").
     let lossless = lockstep || (settings.sim_time && settings.real_time_factor == 0.0);
-    let lq = || match (lockstep, lossless) {
-        (true, _) => dds_io::lockstep_qos(),
-        (false, true) => dds_io::fast_lossless_qos(),
-        (false, false) => dds_io::loop_qos(),
-    };
+    let lq = || if lossless && !lockstep { dds_io::fast_lossless_qos() } else { dds_io::loop_qos() };
     let standard = {
         let on = &settings.standard;
         let latched = dds_io::qos(crate::interface::Qos::LATCHED);
